@@ -1,0 +1,22 @@
+# Build options, warnings, compiler cache and the sanitizer build type.
+option(DMCF_BUILD_TESTS "Build the test suite and the benchmarks" ON)
+option(DMCF_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Warnings apply to our targets only (dmcf_warnings), not to third-party headers.
+add_library(dmcf_warnings INTERFACE)
+target_compile_options(dmcf_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+
+if(DMCF_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# CMAKE_BUILD_TYPE=Sanitize: AddressSanitizer + UndefinedBehaviorSanitizer, optimised enough to run the tests.
+set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+    CACHE STRING "Flags for the Sanitize build type" FORCE)
+set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)

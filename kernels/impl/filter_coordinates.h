@@ -1,0 +1,209 @@
+// Filter coordinates of one neighbour pair: coordinate mapping, grid coordinates and interpolation
+// corners (shared/reference/cconv.md 1.1-1.3). Plain templates over scalars, free of torch types, so the
+// CPU kernels and the CUDA kernels compute exactly the same thing.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#if defined(__CUDACC__)
+#define DMCF_HD __host__ __device__ __forceinline__
+#else
+#define DMCF_HD inline
+#endif
+
+namespace dmcf::impl {
+
+enum class Mapping : int { BallToCubeRadial = 0, BallToCubeVolumePreserving = 1, Identity = 2 };
+enum class Interpolation : int { Linear = 0, LinearBorder = 1, NearestNeighbor = 2 };
+
+// The most corners one pair touches: 2 per axis in 3D.
+constexpr int kMaxCorners = 8;
+
+// Kernel grid and how relative positions are mapped onto it.
+template <typename T>
+struct FilterGeometry {
+  int size[3];  // (W, H, D): grid cells along x, y, z
+  Mapping mapping;
+  Interpolation interpolation;
+  bool align_corners;
+  T offset[3];  // used only when align_corners is false
+
+  DMCF_HD int num_cells() const { return size[0] * size[1] * size[2]; }
+  // Corners per pair: 2 per axis of size > 1 for the linear modes, 1 for nearest neighbour.
+  DMCF_HD int num_corners() const {
+    if (interpolation == Interpolation::NearestNeighbor) return 1;
+    return (size[0] > 1 ? 2 : 1) * (size[1] > 1 ? 2 : 1) * (size[2] > 1 ? 2 : 1);
+  }
+};
+
+// Unit ball -> cube, radial stretch: u = q * |q|_2 / |q|_inf (result in [-1, 1]^3).
+template <typename T>
+DMCF_HD void ball_to_cube_radial(T& x, T& y, T& z) {
+  const T ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);
+  const T inf_norm = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
+  if (inf_norm < T(1e-8)) {
+    x = y = z = T(0);
+    return;
+  }
+  const T s = std::sqrt(x * x + y * y + z * z) / inf_norm;
+  x *= s;
+  y *= s;
+  z *= s;
+}
+
+// Unit ball -> cylinder -> cube, volume preserving (result in [-1, 1]^3).
+template <typename T>
+DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
+  const T xy2 = x * x + y * y;
+  const T n2 = xy2 + z * z;
+  if (n2 < T(1e-12)) {
+    x = y = z = T(0);
+    return;
+  }
+  const T n = std::sqrt(n2);
+  if (T(1.25) * z * z > xy2) {
+    const T s = std::sqrt(T(3) * n / (n + std::fabs(z)));
+    x *= s;
+    y *= s;
+    z = std::copysign(n, z);
+  } else {
+    const T s = n / std::sqrt(xy2);
+    x *= s;
+    y *= s;
+    z *= T(1.5);
+  }
+  const T r2 = x * x + y * y;
+  if (r2 < T(1e-12)) {
+    x = y = T(0);
+    return;
+  }
+  const T r = std::sqrt(r2);
+  constexpr T kFourOverPi = T(1.27323954473516268615);
+  if (std::fabs(y) <= std::fabs(x)) {
+    const T t = std::copysign(r, x);
+    y = t * kFourOverPi * std::atan(y / x);
+    x = t;
+  } else {
+    const T t = std::copysign(r, y);
+    x = t * kFourOverPi * std::atan(x / y);
+    y = t;
+  }
+}
+
+// Relative position p (input minus output) and the filter extent per axis -> u in [-0.5, 0.5]^3.
+template <typename T>
+DMCF_HD void map_to_unit_cube(Mapping mapping, const T p[3], const T extent[3], T u[3]) {
+  if (mapping == Mapping::Identity) {
+    for (int a = 0; a < 3; ++a) u[a] = p[a] / extent[a];
+    return;
+  }
+  T x = T(2) * p[0] / extent[0], y = T(2) * p[1] / extent[1], z = T(2) * p[2] / extent[2];
+  if (mapping == Mapping::BallToCubeRadial)
+    ball_to_cube_radial(x, y, z);
+  else
+    ball_to_cube_volume_preserving(x, y, z);
+  u[0] = T(0.5) * x;
+  u[1] = T(0.5) * y;
+  u[2] = T(0.5) * z;
+}
+
+// Up to two (index, weight) pairs along one axis of the grid.
+template <typename T>
+struct AxisCorners {
+  int count;
+  int index[2];
+  T weight[2];
+};
+
+template <typename T>
+DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
+  AxisCorners<T> r;
+  const int s = g.size[axis];
+  if (s == 1) {  // a size-1 axis (2D data) always maps to cell 0 with weight 1
+    r.count = 1;
+    r.index[0] = 0;
+    r.weight[0] = T(1);
+    return r;
+  }
+  T c;
+  if (g.align_corners)
+    c = (u + T(0.5)) * T(s - 1);
+  else
+    c = u * T(s) + g.offset[axis] + T(s / 2) - (s % 2 == 0 ? T(0.5) : T(0));
+
+  switch (g.interpolation) {
+    case Interpolation::NearestNeighbor: {
+      int i = static_cast<int>(std::round(c));  // half away from zero
+      i = i < 0 ? 0 : (i > s - 1 ? s - 1 : i);
+      r.count = 1;
+      r.index[0] = i;
+      r.weight[0] = T(1);
+      return r;
+    }
+    case Interpolation::Linear: {
+      int i0 = static_cast<int>(c);  // truncation, then clamp to the edge
+      i0 = i0 < 0 ? 0 : (i0 > s - 1 ? s - 1 : i0);
+      const int i1 = i0 + 1 < s - 1 ? i0 + 1 : s - 1;
+      T a = c - T(i0);
+      a = a < T(0) ? T(0) : (a > T(1) ? T(1) : a);
+      r.count = 2;
+      r.index[0] = i0;
+      r.index[1] = i1;
+      r.weight[0] = T(1) - a;
+      r.weight[1] = a;
+      return r;
+    }
+    case Interpolation::LinearBorder:
+    default: {
+      const T f = std::floor(c);
+      const int i0 = static_cast<int>(f);
+      const T a = c - f;
+      // Corners outside the grid read zero padding: keep their slot with weight 0 and a valid index.
+      r.count = 2;
+      r.index[0] = i0 < 0 ? 0 : (i0 > s - 1 ? s - 1 : i0);
+      r.index[1] = i0 + 1 < 0 ? 0 : (i0 + 1 > s - 1 ? s - 1 : i0 + 1);
+      r.weight[0] = (i0 >= 0 && i0 <= s - 1) ? T(1) - a : T(0);
+      r.weight[1] = (i0 + 1 >= 0 && i0 + 1 <= s - 1) ? a : T(0);
+      return r;
+    }
+  }
+}
+
+// All interpolation corners of relative position p: cell k = z*H*W + y*W + x, x fastest.
+// Writes g.num_corners() entries; returns that count.
+template <typename T>
+DMCF_HD int filter_corners(const FilterGeometry<T>& g, const T p[3], const T extent[3], int cell[kMaxCorners],
+                           T weight[kMaxCorners]) {
+  T u[3];
+  map_to_unit_cube(g.mapping, p, extent, u);
+  const AxisCorners<T> cx = axis_corners(g, 0, u[0]);
+  const AxisCorners<T> cy = axis_corners(g, 1, u[1]);
+  const AxisCorners<T> cz = axis_corners(g, 2, u[2]);
+  const int W = g.size[0], HW = g.size[0] * g.size[1];
+  int n = 0;
+  for (int iz = 0; iz < cz.count; ++iz)
+    for (int iy = 0; iy < cy.count; ++iy)
+      for (int ix = 0; ix < cx.count; ++ix) {
+        cell[n] = cz.index[iz] * HW + cy.index[iy] * W + cx.index[ix];
+        weight[n] = cz.weight[iz] * cy.weight[iy] * cx.weight[ix];
+        ++n;
+      }
+  return n;
+}
+
+// Window functions of the squared distance relative to the squared radius (cconv.md 2).
+template <typename T>
+DMCF_HD T window_poly6(T q) {
+  T v = T(1) - q;
+  v = v * v * v;
+  return v < T(0) ? T(0) : (v > T(1) ? T(1) : v);
+}
+
+template <typename T>
+DMCF_HD T window_peak(T q) {
+  const T s = std::sqrt(q);
+  return T(1) - T(2) * s + q;
+}
+
+}  // namespace dmcf::impl

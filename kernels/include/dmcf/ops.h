@@ -1,0 +1,40 @@
+// C++ entry points of the dmcf operators (libdmcf_ops.so). Each call goes through the dispatcher, so it
+// picks the CPU or CUDA kernel and records autograd exactly as torch.ops.dmcf.* does from Python.
+// Semantics: shared/reference/cconv.md. This header keeps torch/torch.h out of its includers.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <string>
+#include <vector>
+
+namespace dmcf::ops {
+
+// Continuous convolution with Open3D's continuous_conv argument order and semantics.
+at::Tensor cconv(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
+                 const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
+                 const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                 const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                 bool align_corners = false, const std::string& coordinate_mapping = "ball_to_cube_radial",
+                 bool normalize = false, const std::string& interpolation = "linear");
+
+// Antisymmetric continuous convolution: out_i = sum_j a_ij K(x_j - x_i)^T (f_i + f_j), fused.
+at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
+                const at::Tensor& features, const at::Tensor& neighbors_index,
+                const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                bool align_corners = true, const std::string& coordinate_mapping = "ball_to_cube_volume_preserving",
+                const std::string& interpolation = "linear");
+
+// Fixed-radius neighbour lists in CSR form; rows sorted by point index.
+struct Neighbors {
+  at::Tensor index;       // [E] int32
+  at::Tensor row_splits;  // [num_queries + 1] int64
+  at::Tensor distances;   // [E] squared distances (empty unless requested)
+};
+Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, double radius,
+                        bool ignore_query_point = false, bool return_distances = true);
+
+// Voxel-lattice query points of one scale (cconv.md 5).
+at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride);
+
+}  // namespace dmcf::ops

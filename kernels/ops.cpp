@@ -1,0 +1,82 @@
+// The one place that declares the dmcf operator schemas. Backends register kernels for them in
+// kernels/cpu, kernels/cuda and kernels/autograd. Saved TorchScript files name these schemas: keep them stable.
+#include <ATen/core/dispatch/Dispatcher.h>
+#include <torch/library.h>
+
+#include "dmcf/ops.h"
+
+TORCH_LIBRARY(dmcf, m) {
+  m.def(
+      "cconv(Tensor filters, Tensor out_positions, Tensor extents, Tensor offset, Tensor inp_positions, "
+      "Tensor inp_features, Tensor inp_importance, Tensor neighbors_index, Tensor neighbors_importance, "
+      "Tensor neighbors_row_splits, bool align_corners=False, str coordinate_mapping=\"ball_to_cube_radial\", "
+      "bool normalize=False, str interpolation=\"linear\") -> Tensor");
+  m.def(
+      "cconv_backward(Tensor grad_output, Tensor filters, Tensor out_positions, Tensor extents, Tensor offset, "
+      "Tensor inp_positions, Tensor inp_features, Tensor inp_importance, Tensor neighbors_index, "
+      "Tensor neighbors_importance, Tensor neighbors_row_splits, bool align_corners, str coordinate_mapping, "
+      "bool normalize, str interpolation, bool need_features_grad, bool need_filters_grad) -> (Tensor, Tensor)");
+  m.def(
+      "ascc(Tensor filters, Tensor positions, Tensor extents, Tensor features, Tensor neighbors_index, "
+      "Tensor neighbors_importance, Tensor neighbors_row_splits, bool align_corners=True, "
+      "str coordinate_mapping=\"ball_to_cube_volume_preserving\", str interpolation=\"linear\") -> Tensor");
+  m.def(
+      "ascc_backward(Tensor grad_output, Tensor filters, Tensor positions, Tensor extents, Tensor features, "
+      "Tensor neighbors_index, Tensor neighbors_importance, Tensor neighbors_row_splits, bool align_corners, "
+      "str coordinate_mapping, str interpolation, bool need_features_grad, bool need_filters_grad) -> "
+      "(Tensor, Tensor)");
+  m.def(
+      "radius_search(Tensor points, Tensor queries, float radius, bool ignore_query_point=False, "
+      "bool return_distances=True) -> (Tensor, Tensor, Tensor)");
+  m.def("query_points(Tensor positions, float[] voxel_size, int stride) -> Tensor");
+}
+
+namespace dmcf::ops {
+
+namespace {
+template <typename Signature>
+c10::TypedOperatorHandle<Signature> op(const char* name) {
+  return c10::Dispatcher::singleton().findSchemaOrThrow(name, "").typed<Signature>();
+}
+}  // namespace
+
+at::Tensor cconv(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
+                 const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
+                 const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                 const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
+                 const std::string& coordinate_mapping, bool normalize, const std::string& interpolation) {
+  static auto handle = op<at::Tensor(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                     const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                     const at::Tensor&, const at::Tensor&, bool, c10::string_view, bool,
+                                     c10::string_view)>("dmcf::cconv");
+  return handle.call(filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
+                     neighbors_index, neighbors_importance, neighbors_row_splits, align_corners, coordinate_mapping,
+                     normalize, interpolation);
+}
+
+at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
+                const at::Tensor& features, const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+                const at::Tensor& neighbors_row_splits, bool align_corners, const std::string& coordinate_mapping,
+                const std::string& interpolation) {
+  static auto handle = op<at::Tensor(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                     const at::Tensor&, const at::Tensor&, const at::Tensor&, bool, c10::string_view,
+                                     c10::string_view)>("dmcf::ascc");
+  return handle.call(filters, positions, extents, features, neighbors_index, neighbors_importance,
+                     neighbors_row_splits, align_corners, coordinate_mapping, interpolation);
+}
+
+Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, double radius, bool ignore_query_point,
+                        bool return_distances) {
+  static auto handle =
+      op<std::tuple<at::Tensor, at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, double, bool, bool)>(
+          "dmcf::radius_search");
+  auto [index, splits, distances] = handle.call(points, queries, radius, ignore_query_point, return_distances);
+  return {index, splits, distances};
+}
+
+at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride) {
+  static auto handle = op<at::Tensor(const at::Tensor&, c10::ArrayRef<double>, int64_t)>("dmcf::query_points");
+  return handle.call(positions, voxel_size, stride);
+}
+
+}  // namespace dmcf::ops

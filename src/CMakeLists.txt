@@ -1,0 +1,14 @@
+# The framework: modules, models, data, SPH, training, evaluation, export and the `dmcf` program.
+add_library(dmcf_core STATIC
+  modules/continuous_conv.cpp
+  modules/antisymmetric_conv.cpp
+  modules/neighbors.cpp
+)
+target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_warnings)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/CMakeLists.txt)
+  add_subdirectory(data)
+endif()
+
+add_subdirectory(cli)

@@ -1,0 +1,22 @@
+// The `dmcf` subcommands. Each takes the arguments after its name and returns the process exit code.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace dmcf::cli {
+
+using Args = std::vector<std::string>;
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const Args& args);
+};
+
+int cmd_version(const Args& args);
+
+// The table main() dispatches on, in the order `dmcf --help` lists them.
+const std::vector<Command>& commands();
+
+}  // namespace dmcf::cli

@@ -1,0 +1,49 @@
+// `dmcf SUBCOMMAND [args...]`: dispatches to the subcommands of commands.h. Errors from any subcommand are
+// reported as one line on stderr with a non-zero exit.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "cli/commands.h"
+
+namespace dmcf::cli {
+
+const std::vector<Command>& commands() {
+  static const std::vector<Command> table = {
+      {"version", "print the dmcf and LibTorch versions", cmd_version},
+  };
+  return table;
+}
+
+}  // namespace dmcf::cli
+
+namespace {
+
+void print_usage(std::FILE* out) {
+  std::fprintf(out, "usage: dmcf COMMAND [ARGS...]\n\ncommands:\n");
+  for (const auto& c : dmcf::cli::commands()) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
+  std::fprintf(out, "\n`dmcf COMMAND --help` describes one command.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    print_usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  for (const auto& c : dmcf::cli::commands()) {
+    if (name != c.name) continue;
+    try {
+      return c.run(dmcf::cli::Args(argv + 2, argv + argc));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dmcf %s: error: %s\n", c.name, e.what());
+      return 1;
+    }
+  }
+  std::fprintf(stderr, "dmcf: unknown command '%s'\n", name.c_str());
+  print_usage(stderr);
+  return 2;
+}
