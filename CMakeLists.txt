@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(dmcf LANGUAGES CXX VERSION 0.1.0)
+project(dmcf LANGUAGES C CXX VERSION 0.1.0)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

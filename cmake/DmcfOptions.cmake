@@ -10,6 +10,10 @@ endif()
 # Warnings apply to our targets only (dmcf_warnings), not to third-party headers.
 add_library(dmcf_warnings INTERFACE)
 target_compile_options(dmcf_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false positives inside its own AVX-512 intrinsics when Eigen's GEMM is inlined.
+  target_compile_options(dmcf_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 if(DMCF_NATIVE)
   add_compile_options(-march=native)

@@ -65,6 +65,39 @@ at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at
                      neighbors_row_splits, align_corners, coordinate_mapping, interpolation);
 }
 
+std::tuple<at::Tensor, at::Tensor> cconv_backward(
+    const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& out_positions,
+    const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+    const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+    const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
+    const std::string& coordinate_mapping, bool normalize, const std::string& interpolation, bool need_features_grad,
+    bool need_filters_grad) {
+  static auto handle =
+      op<std::tuple<at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                            const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                            const at::Tensor&, const at::Tensor&, const at::Tensor&, bool,
+                                            c10::string_view, bool, c10::string_view, bool, bool)>(
+          "dmcf::cconv_backward");
+  return handle.call(grad_output, filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
+                     neighbors_index, neighbors_importance, neighbors_row_splits, align_corners, coordinate_mapping,
+                     normalize, interpolation, need_features_grad, need_filters_grad);
+}
+
+std::tuple<at::Tensor, at::Tensor> ascc_backward(
+    const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
+    const at::Tensor& features, const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+    const at::Tensor& neighbors_row_splits, bool align_corners, const std::string& coordinate_mapping,
+    const std::string& interpolation, bool need_features_grad, bool need_filters_grad) {
+  static auto handle =
+      op<std::tuple<at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                            const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+                                            bool, c10::string_view, c10::string_view, bool, bool)>(
+          "dmcf::ascc_backward");
+  return handle.call(grad_output, filters, positions, extents, features, neighbors_index, neighbors_importance,
+                     neighbors_row_splits, align_corners, coordinate_mapping, interpolation, need_features_grad,
+                     need_filters_grad);
+}
+
 Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, double radius, bool ignore_query_point,
                         bool return_distances) {
   static auto handle =

@@ -1,7 +1,6 @@
 # The framework: modules, models, data, SPH, training, evaluation, export and the `dmcf` program.
 add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
-  modules/antisymmetric_conv.cpp
   modules/neighbors.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,6 +6,7 @@
 #include <ATen/core/Tensor.h>
 
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace dmcf::ops {
@@ -24,6 +25,20 @@ at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at
                 const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
                 bool align_corners = true, const std::string& coordinate_mapping = "ball_to_cube_volume_preserving",
                 const std::string& interpolation = "linear");
+
+// The gradient kernels that autograd calls: (d inp_features, d filters); a gradient not asked for is undefined.
+std::tuple<at::Tensor, at::Tensor> cconv_backward(
+    const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& out_positions,
+    const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+    const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+    const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
+    const std::string& coordinate_mapping, bool normalize, const std::string& interpolation,
+    bool need_features_grad, bool need_filters_grad);
+std::tuple<at::Tensor, at::Tensor> ascc_backward(
+    const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
+    const at::Tensor& features, const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+    const at::Tensor& neighbors_row_splits, bool align_corners, const std::string& coordinate_mapping,
+    const std::string& interpolation, bool need_features_grad, bool need_filters_grad);
 
 // Fixed-radius neighbour lists in CSR form; rows sorted by point index.
 struct Neighbors {

@@ -1,0 +1,63 @@
+// Autograd of dmcf::cconv: gradients for inp_features and filters (none for positions, extents, offset or
+// the importances, as in the reference). The backward calls dmcf::cconv_backward through the dispatcher,
+// so every backend's gradient kernel is used without code here.
+#include <torch/autograd.h>
+#include <torch/library.h>
+
+#include "dmcf/ops.h"
+
+namespace dmcf::autograd {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+class CConvFunction : public torch::autograd::Function<CConvFunction> {
+ public:
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& filters, const at::Tensor& out_positions,
+                            const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                            const at::Tensor& inp_features, const at::Tensor& inp_importance,
+                            const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+                            const at::Tensor& neighbors_row_splits, bool align_corners,
+                            const std::string& coordinate_mapping, bool normalize, const std::string& interpolation) {
+    at::AutoDispatchBelowADInplaceOrView guard;
+    ctx->save_for_backward({filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
+                            neighbors_index, neighbors_importance, neighbors_row_splits});
+    ctx->saved_data["align_corners"] = align_corners;
+    ctx->saved_data["coordinate_mapping"] = coordinate_mapping;
+    ctx->saved_data["normalize"] = normalize;
+    ctx->saved_data["interpolation"] = interpolation;
+    return ops::cconv(filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
+                      neighbors_index, neighbors_importance, neighbors_row_splits, align_corners, coordinate_mapping,
+                      normalize, interpolation);
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const auto s = ctx->get_saved_variables();
+    auto [grad_features, grad_filters] = ops::cconv_backward(
+        grad_outputs[0], s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9],
+        ctx->saved_data["align_corners"].toBool(), ctx->saved_data["coordinate_mapping"].toStringRef(),
+        ctx->saved_data["normalize"].toBool(), ctx->saved_data["interpolation"].toStringRef(),
+        ctx->needs_input_grad(5), ctx->needs_input_grad(0));
+    variable_list grads(14);
+    grads[0] = grad_filters;
+    grads[5] = grad_features;
+    return grads;
+  }
+};
+
+at::Tensor cconv_autograd(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
+                          const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
+                          const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                          const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                          bool align_corners, c10::string_view coordinate_mapping, bool normalize,
+                          c10::string_view interpolation) {
+  return CConvFunction::apply(filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
+                              neighbors_index, neighbors_importance, neighbors_row_splits, align_corners,
+                              std::string(coordinate_mapping), normalize, std::string(interpolation));
+}
+
+}  // namespace
+}  // namespace dmcf::autograd
+
+TORCH_LIBRARY_IMPL(dmcf, Autograd, m) { m.impl("cconv", dmcf::autograd::cconv_autograd); }

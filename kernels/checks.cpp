@@ -1,0 +1,200 @@
+#include "checks.h"
+
+#include <ATen/ATen.h>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace dmcf {
+namespace {
+
+std::string shape_of(const at::Tensor& t) {
+  std::ostringstream s;
+  s << t.sizes();
+  return s.str();
+}
+
+[[noreturn]] void fail(const char* op, const char* arg, const std::string& expected, const std::string& got) {
+  TORCH_CHECK(false, op, ": argument '", arg, "': expected ", expected, ", got ", got);
+  __builtin_unreachable();
+}
+
+void require_defined(const char* op, const char* arg, const at::Tensor& t) {
+  if (!t.defined()) fail(op, arg, "a tensor", "an undefined tensor");
+}
+
+// A tensor whose sizes must match `expected` (-1: any size).
+void check_shape(const char* op, const char* arg, const at::Tensor& t, const std::vector<int64_t>& expected,
+                 const char* meaning) {
+  require_defined(op, arg, t);
+  bool ok = t.dim() == static_cast<int64_t>(expected.size());
+  for (size_t i = 0; ok && i < expected.size(); ++i) ok = expected[i] < 0 || t.size(i) == expected[i];
+  if (ok) return;
+  std::ostringstream e;
+  e << "shape [";
+  for (size_t i = 0; i < expected.size(); ++i) e << (i ? ", " : "") << (expected[i] < 0 ? std::string("*") : std::to_string(expected[i]));
+  e << "] (" << meaning << ")";
+  fail(op, arg, e.str(), shape_of(t));
+}
+
+void check_like(const char* op, const char* arg, const at::Tensor& t, const at::Tensor& ref, const char* ref_name) {
+  if (t.scalar_type() != ref.scalar_type())
+    fail(op, arg, std::string("dtype ") + c10::toString(ref.scalar_type()) + " (as " + ref_name + ")",
+         c10::toString(t.scalar_type()));
+  if (t.device() != ref.device())
+    fail(op, arg, "device " + ref.device().str() + " (as " + ref_name + ")", t.device().str());
+}
+
+void check_floating(const char* op, const char* arg, const at::Tensor& t) {
+  require_defined(op, arg, t);
+  if (t.scalar_type() != at::kFloat && t.scalar_type() != at::kDouble)
+    fail(op, arg, "dtype float32 or float64", c10::toString(t.scalar_type()));
+}
+
+// An importance vector: empty (all ones) or one value per element.
+void check_importance(const char* op, const char* arg, const at::Tensor& t, int64_t n, const at::Tensor& ref,
+                      const char* meaning) {
+  require_defined(op, arg, t);
+  if (!(t.dim() == 1 && (t.size(0) == 0 || t.size(0) == n)))
+    fail(op, arg, "shape [0] or [" + std::to_string(n) + "] (" + meaning + ")", shape_of(t));
+  check_like(op, arg, t, ref, "filters");
+}
+
+void check_extents(const char* op, const at::Tensor& extents, int64_t num_out, const at::Tensor& ref) {
+  require_defined(op, "extents", extents);
+  const bool ok = extents.dim() == 2 && (extents.size(0) == 1 || extents.size(0) == num_out) &&
+                  (extents.size(1) == 1 || extents.size(1) == 3);
+  if (!ok)
+    fail(op, "extents", "shape [1 or " + std::to_string(num_out) + ", 1 or 3] (per output point and/or per axis)",
+         shape_of(extents));
+  check_like(op, "extents", extents, ref, "filters");
+}
+
+// CSR neighbour lists of num_rows rows into num_sources points.
+int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
+                        const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref) {
+  require_defined(op, "neighbors_index", index);
+  require_defined(op, "neighbors_row_splits", splits);
+  if (index.dim() != 1) fail(op, "neighbors_index", "a 1-D tensor [E]", shape_of(index));
+  if (index.scalar_type() != at::kInt && index.scalar_type() != at::kLong)
+    fail(op, "neighbors_index", "dtype int32 or int64", c10::toString(index.scalar_type()));
+  if (splits.scalar_type() != at::kLong)
+    fail(op, "neighbors_row_splits", "dtype int64", c10::toString(splits.scalar_type()));
+  check_shape(op, "neighbors_row_splits", splits, {num_rows + 1}, "number of output points + 1");
+  if (index.device() != ref.device()) fail(op, "neighbors_index", "device " + ref.device().str(), index.device().str());
+  if (splits.device() != ref.device())
+    fail(op, "neighbors_row_splits", "device " + ref.device().str(), splits.device().str());
+  const int64_t num_edges = index.size(0);
+  const at::Tensor s = splits.cpu();
+  const int64_t* sp = s.data_ptr<int64_t>();
+  if (sp[0] != 0) fail(op, "neighbors_row_splits", "a first entry of 0", std::to_string(sp[0]));
+  if (sp[num_rows] != num_edges)
+    fail(op, "neighbors_row_splits",
+         "a last entry equal to the length of neighbors_index (" + std::to_string(num_edges) + ")",
+         std::to_string(sp[num_rows]));
+  for (int64_t r = 0; r < num_rows; ++r)
+    if (sp[r + 1] < sp[r])
+      fail(op, "neighbors_row_splits", "non-decreasing entries",
+           "entry " + std::to_string(r + 1) + " = " + std::to_string(sp[r + 1]) + " < entry " + std::to_string(r) +
+               " = " + std::to_string(sp[r]));
+  if (num_edges > 0) {
+    const auto [lo, hi] = at::aminmax(index);
+    const int64_t mn = lo.item<int64_t>(), mx = hi.item<int64_t>();
+    if (mn < 0 || mx >= num_sources)
+      fail(op, "neighbors_index", "values in [0, " + std::to_string(num_sources) + ") (number of input points)",
+           "values in [" + std::to_string(mn) + ", " + std::to_string(mx) + "]");
+  }
+  check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge");
+  return num_edges;
+}
+
+void check_positions(const char* op, const char* arg, const at::Tensor& t, int64_t n, const at::Tensor& ref,
+                     const char* meaning) {
+  check_shape(op, arg, t, {n, 3}, meaning);
+  check_like(op, arg, t, ref, "filters");
+}
+
+void check_filters(const char* op, const at::Tensor& filters) {
+  check_floating(op, "filters", filters);
+  if (filters.dim() != 5)
+    fail(op, "filters", "a 5-D tensor [D, H, W, Cin, Cout]", shape_of(filters));
+}
+
+void check_grad(const char* op, const at::Tensor& grad, int64_t rows, int64_t cout, const at::Tensor& ref) {
+  if (!grad.defined()) return;
+  check_shape(op, "grad_output", grad, {rows, cout}, "output points x Cout");
+  check_like(op, "grad_output", grad, ref, "filters");
+}
+
+}  // namespace
+
+impl::Mapping parse_mapping(const char* op, c10::string_view name) {
+  if (name == "ball_to_cube_radial") return impl::Mapping::BallToCubeRadial;
+  if (name == "ball_to_cube_volume_preserving") return impl::Mapping::BallToCubeVolumePreserving;
+  if (name == "identity") return impl::Mapping::Identity;
+  fail(op, "coordinate_mapping", "one of ball_to_cube_radial, ball_to_cube_volume_preserving, identity",
+       "'" + std::string(name) + "'");
+}
+
+impl::Interpolation parse_interpolation(const char* op, c10::string_view name) {
+  if (name == "linear") return impl::Interpolation::Linear;
+  if (name == "linear_border") return impl::Interpolation::LinearBorder;
+  if (name == "nearest_neighbor") return impl::Interpolation::NearestNeighbor;
+  fail(op, "interpolation", "one of linear, linear_border, nearest_neighbor", "'" + std::string(name) + "'");
+}
+
+ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tensor& out_positions,
+                      const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                      const at::Tensor& inp_features, const at::Tensor& inp_importance,
+                      const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output) {
+  check_filters(op, filters);
+  ConvSizes s{};
+  s.cin = filters.size(3);
+  s.cout = filters.size(4);
+  check_positions(op, "out_positions", out_positions, -1, filters, "output points x 3");
+  check_positions(op, "inp_positions", inp_positions, -1, filters, "input points x 3");
+  s.num_out = out_positions.size(0);
+  s.num_inp = inp_positions.size(0);
+  check_shape(op, "inp_features", inp_features, {s.num_inp, s.cin}, "input points x Cin of filters");
+  check_like(op, "inp_features", inp_features, filters, "filters");
+  check_extents(op, extents, s.num_out, filters);
+  check_shape(op, "offset", offset, {3}, "a shift per axis");
+  check_like(op, "offset", offset, filters, "filters");
+  check_importance(op, "inp_importance", inp_importance, s.num_inp, filters, "one value per input point");
+  s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
+                                filters);
+  check_grad(op, grad_output, s.num_out, s.cout, filters);
+  return s;
+}
+
+ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,
+                     const at::Tensor& extents, const at::Tensor& features, const at::Tensor& neighbors_index,
+                     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                     const at::Tensor& grad_output) {
+  check_filters(op, filters);
+  ConvSizes s{};
+  s.cin = filters.size(3);
+  s.cout = filters.size(4);
+  check_positions(op, "positions", positions, -1, filters, "points x 3");
+  s.num_out = s.num_inp = positions.size(0);
+  check_shape(op, "features", features, {s.num_out, s.cin}, "points x Cin of filters");
+  check_like(op, "features", features, filters, "filters");
+  check_extents(op, extents, s.num_out, filters);
+  s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
+                                filters);
+  check_grad(op, grad_output, s.num_out, s.cout, filters);
+  return s;
+}
+
+void check_radius_search(const char* op, const at::Tensor& points, const at::Tensor& queries, double radius) {
+  check_floating(op, "points", points);
+  check_shape(op, "points", points, {-1, 3}, "points x 3");
+  require_defined(op, "queries", queries);
+  check_shape(op, "queries", queries, {-1, 3}, "queries x 3");
+  check_like(op, "queries", queries, points, "points");
+  if (!(radius > 0)) fail(op, "radius", "a positive number", std::to_string(radius));
+}
+
+}  // namespace dmcf

@@ -1,0 +1,37 @@
+// Argument validation of the dmcf operators, shared by every backend. Each failure is a c10::Error whose
+// message names the operator, the argument, what was expected and what was given.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+
+#include "impl/filter_coordinates.h"
+
+namespace dmcf {
+
+impl::Mapping parse_mapping(const char* op, c10::string_view name);
+impl::Interpolation parse_interpolation(const char* op, c10::string_view name);
+
+// Sizes every convolution check derives.
+struct ConvSizes {
+  int64_t num_out, num_inp, num_edges, cin, cout;
+};
+
+// dmcf::cconv and its backward (grad_output, when defined, must be [num_out, cout]).
+ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tensor& out_positions,
+                      const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                      const at::Tensor& inp_features, const at::Tensor& inp_importance,
+                      const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output = {});
+
+// dmcf::ascc and its backward.
+ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,
+                     const at::Tensor& extents, const at::Tensor& features, const at::Tensor& neighbors_index,
+                     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                     const at::Tensor& grad_output = {});
+
+// dmcf::radius_search: points [N, 3], queries [M, 3], same floating dtype and device; radius > 0.
+void check_radius_search(const char* op, const at::Tensor& points, const at::Tensor& queries, double radius);
+
+}  // namespace dmcf

@@ -1,0 +1,351 @@
+// The CPU engine behind cconv, ascc and their gradients. Free of torch types: raw pointers, sizes, OpenMP
+// and Eigen's GEMM.
+//
+// Every pass is "rows x edges x corners": row r owns the CSR edges [splits[r], splits[r+1]); edge e reads a
+// feature vector (of its source point, of its row, or their sum) and scatters it into the kernel cells of
+// its interpolation corners with weights that already hold every scale (corner weight, neighbour importance,
+// input importance, normalisation). The forward, the feature gradient (the same pass over inverted lists
+// with transposed filters) and the filter gradient (the im2col matrix times the output gradient) differ only
+// in which lists, features and filter layout they get.
+//
+// Per block of rows the engine builds the im2col matrix in one of two forms:
+//  - dense: [rows, cells * C] and one GEMM with the filters viewed as [cells * C, Cout]; right when most
+//    cells of a row are touched (cross-scale and 3D convolutions);
+//  - sparse: only the touched (row, cell) pairs, grouped by cell, and one small GEMM per cell; right for
+//    DMCF's scale-0 layers, where ~5 neighbours touch ~20 of 64 cells.
+#pragma once
+
+#include <omp.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "impl/filter_coordinates.h"
+
+namespace dmcf::cpu {
+
+using impl::FilterGeometry;
+
+// Interpolation corners of every edge, scales folded into the weights.
+template <typename T>
+struct EdgeCorners {
+  int per_edge = 0;
+  std::vector<int32_t> cell;  // [E * per_edge]
+  std::vector<T> weight;      // [E * per_edge]
+};
+
+// Per-axis or scalar extents, shared by all rows or one per row.
+template <typename T>
+struct Extents {
+  const T* data;
+  bool per_row;
+  bool per_axis;
+
+  void of_row(int64_t r, T e[3]) const {
+    const T* p = data + (per_row ? r * (per_axis ? 3 : 1) : 0);
+    e[0] = p[0];
+    e[1] = per_axis ? p[1] : p[0];
+    e[2] = per_axis ? p[2] : p[0];
+  }
+};
+
+// Corners of every edge of rows with positions row_pos and edge sources src (relative position
+// src_pos[j] - row_pos[r]). Optional scales: edge_importance [E], src_importance [num sources], and
+// normalize (1 / sum of edge importances of the row, when that sum is non-zero).
+template <typename T, typename Index>
+EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, const int64_t* splits,
+                               const Index* src, const T* row_pos, const T* src_pos, const Extents<T>& extents,
+                               const T* edge_importance, const T* src_importance, bool normalize) {
+  EdgeCorners<T> c;
+  c.per_edge = geometry.num_corners();
+  const int64_t num_edges = splits[rows];
+  c.cell.resize(num_edges * c.per_edge);
+  c.weight.resize(num_edges * c.per_edge);
+#pragma omp parallel for schedule(static)
+  for (int64_t r = 0; r < rows; ++r) {
+    T ext[3];
+    extents.of_row(r, ext);
+    T row_scale = T(1);
+    if (normalize) {
+      T n = T(0);
+      for (int64_t e = splits[r]; e < splits[r + 1]; ++e) n += edge_importance ? edge_importance[e] : T(1);
+      if (n != T(0)) row_scale = T(1) / n;
+    }
+    const T* x = row_pos + 3 * r;
+    for (int64_t e = splits[r]; e < splits[r + 1]; ++e) {
+      const int64_t j = src[e];
+      const T* y = src_pos + 3 * j;
+      const T p[3] = {y[0] - x[0], y[1] - x[1], y[2] - x[2]};
+      T scale = row_scale;
+      if (edge_importance) scale *= edge_importance[e];
+      if (src_importance) scale *= src_importance[j];
+      int cell[impl::kMaxCorners];
+      T weight[impl::kMaxCorners];
+      impl::filter_corners(geometry, p, ext, cell, weight);
+      for (int k = 0; k < c.per_edge; ++k) {
+        c.cell[e * c.per_edge + k] = cell[k];
+        c.weight[e * c.per_edge + k] = weight[k] * scale;
+      }
+    }
+  }
+  return c;
+}
+
+// CSR rows over edges. edge_id maps an edge of this list to its entry in EdgeCorners (null: the same
+// position), which lets inverted lists reuse the corners of the original ones.
+template <typename Index>
+struct EdgeList {
+  int64_t rows;
+  const int64_t* splits;
+  const Index* src;
+  const int64_t* edge_id;
+
+  int64_t id(int64_t e) const { return edge_id ? edge_id[e] : e; }
+};
+
+// Transposed neighbour lists: for each source point, the rows that read it, in ascending row order.
+struct InvertedLists {
+  std::vector<int64_t> splits, src, edge_id;
+  EdgeList<int64_t> view() const {
+    return {static_cast<int64_t>(splits.size()) - 1, splits.data(), src.data(), edge_id.data()};
+  }
+};
+
+template <typename Index>
+InvertedLists invert(const EdgeList<Index>& list, int64_t num_sources) {
+  InvertedLists inv;
+  const int64_t num_edges = list.splits[list.rows];
+  inv.splits.assign(num_sources + 1, 0);
+  for (int64_t e = 0; e < num_edges; ++e) ++inv.splits[list.src[e] + 1];
+  for (int64_t j = 0; j < num_sources; ++j) inv.splits[j + 1] += inv.splits[j];
+  std::vector<int64_t> cursor(inv.splits.begin(), inv.splits.end() - 1);
+  inv.src.resize(num_edges);
+  inv.edge_id.resize(num_edges);
+  for (int64_t r = 0; r < list.rows; ++r)
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t pos = cursor[list.src[e]]++;
+      inv.src[pos] = r;
+      inv.edge_id[pos] = list.id(e);
+    }
+  return inv;
+}
+
+// Which vector edge (r, j) contributes: the source's feature, the row's own, or their sum (ASCC).
+enum class FeatureMode { Source, Row, Sum };
+
+template <typename T>
+struct EdgeFeatures {
+  FeatureMode mode;
+  const T* src;  // [num sources, channels]
+  const T* row;  // [rows, channels]
+  int channels;
+};
+
+namespace detail {
+
+template <typename T>
+using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+template <typename T>
+inline void axpy(int n, T w, const T* x, T* y) {
+  for (int i = 0; i < n; ++i) y[i] += w * x[i];
+}
+
+template <typename T>
+inline void axpy2(int n, T w, const T* x, const T* z, T* y) {
+  for (int i = 0; i < n; ++i) y[i] += w * (x[i] + z[i]);
+}
+
+// Adds the weighted feature of edge e of row r into dst (channels values).
+template <typename T, typename Index>
+inline void add_edge_feature(const EdgeFeatures<T>& f, int64_t r, Index j, T w, T* dst) {
+  const int C = f.channels;
+  switch (f.mode) {
+    case FeatureMode::Source: axpy(C, w, f.src + j * C, dst); break;
+    case FeatureMode::Row: axpy(C, w, f.row + r * C, dst); break;
+    case FeatureMode::Sum: axpy2(C, w, f.src + j * C, f.row + r * C, dst); break;
+  }
+}
+
+// The im2col matrix of one block of rows, dense or sparse (see the file comment).
+template <typename T>
+struct Block {
+  int64_t first = 0, count = 0;
+  bool dense = true;
+  // sparse form: touched (row, cell) pairs grouped by cell; slot_of[r * cells + k] is their slot
+  std::vector<int32_t> slot_of, touched, cell_start, cell_fill, slot_row;
+  std::vector<T> a;  // dense [count, cells * C] or sparse [slots, C]
+};
+
+template <typename T, typename Index>
+void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                 bool dense, int64_t first, int64_t count, Block<T>& b) {
+  const int C = f.channels, per = corners.per_edge;
+  b.first = first;
+  b.count = count;
+  b.dense = dense;
+  if (dense) {
+    b.a.assign(count * cells * C, T(0));
+    for (int64_t rl = 0; rl < count; ++rl) {
+      const int64_t r = first + rl;
+      T* row = b.a.data() + rl * cells * C;
+      for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+        const int64_t id = list.id(e) * per;
+        for (int k = 0; k < per; ++k) {
+          const T w = corners.weight[id + k];
+          if (w != T(0)) add_edge_feature(f, r, list.src[e], w, row + corners.cell[id + k] * C);
+        }
+      }
+    }
+    return;
+  }
+  // Pass 1: which (row, cell) pairs are touched, counted per cell.
+  b.slot_of.assign(count * cells, -1);
+  b.touched.clear();
+  b.cell_start.assign(cells + 1, 0);
+  for (int64_t rl = 0; rl < count; ++rl) {
+    const int64_t r = first + rl;
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t id = list.id(e) * per;
+      for (int k = 0; k < per; ++k) {
+        if (corners.weight[id + k] == T(0)) continue;
+        const int32_t key = static_cast<int32_t>(rl * cells + corners.cell[id + k]);
+        if (b.slot_of[key] == -1) {
+          b.slot_of[key] = 0;
+          b.touched.push_back(key);
+          ++b.cell_start[corners.cell[id + k] + 1];
+        }
+      }
+    }
+  }
+  for (int k = 0; k < cells; ++k) b.cell_start[k + 1] += b.cell_start[k];
+  // Slots in cell-major order, rows ascending within a cell (touched is in row order).
+  b.cell_fill.assign(b.cell_start.begin(), b.cell_start.end() - 1);
+  b.slot_row.resize(b.touched.size());
+  for (const int32_t key : b.touched) {
+    const int32_t slot = b.cell_fill[key % cells]++;
+    b.slot_of[key] = slot;
+    b.slot_row[slot] = key / cells;
+  }
+  // Pass 2: accumulate the features into their slots.
+  b.a.assign(b.touched.size() * C, T(0));
+  for (int64_t rl = 0; rl < count; ++rl) {
+    const int64_t r = first + rl;
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t id = list.id(e) * per;
+      for (int k = 0; k < per; ++k) {
+        const T w = corners.weight[id + k];
+        if (w == T(0)) continue;
+        const int32_t slot = b.slot_of[rl * cells + corners.cell[id + k]];
+        add_edge_feature(f, r, list.src[e], w, b.a.data() + int64_t(slot) * C);
+      }
+    }
+  }
+}
+
+// Dense when the corners of an average row cover at least half of the cells.
+template <typename T>
+bool prefer_dense(const EdgeCorners<T>& corners, int64_t rows, int cells) {
+  if (rows == 0) return true;
+  const int64_t live = std::count_if(corners.weight.begin(), corners.weight.end(), [](T w) { return w != T(0); });
+  return 2 * live >= rows * int64_t(cells);
+}
+
+// Rows per block: the dense im2col block stays near 256 KB (L2); sparse blocks are larger so that the
+// per-cell GEMMs have enough rows.
+template <typename T>
+int64_t block_rows(bool dense, int cells, int channels) {
+  if (!dense) return 256;
+  const int64_t row_bytes = int64_t(cells) * std::max(channels, 1) * int64_t(sizeof(T));
+  return std::clamp<int64_t>((256 << 10) / row_bytes, 8, 256);
+}
+
+}  // namespace detail
+
+// out[r] += sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
+// filters: [cells, C, cout] row-major; out: [rows, cout].
+template <typename T, typename Index>
+void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+           const T* filters, int cout, T* out) {
+  using Mat = detail::RowMajor<T>;
+  const int C = f.channels;
+  if (list.rows == 0 || C == 0 || cout == 0) return;
+  const bool dense = detail::prefer_dense(corners, list.rows, cells);
+  const int64_t bs = detail::block_rows<T>(dense, cells, C);
+  const int64_t blocks = (list.rows + bs - 1) / bs;
+#pragma omp parallel
+  {
+    detail::Block<T> b;
+    std::vector<T> tmp;
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+      const int64_t first = blk * bs, count = std::min(bs, list.rows - first);
+      detail::build_block(list, corners, f, cells, dense, first, count, b);
+      Eigen::Map<Mat> o(out + first * cout, count, cout);
+      if (dense) {
+        o.noalias() += Eigen::Map<const Mat>(b.a.data(), count, int64_t(cells) * C) *
+                       Eigen::Map<const Mat>(filters, int64_t(cells) * C, cout);
+        continue;
+      }
+      for (int k = 0; k < cells; ++k) {
+        const int32_t s0 = b.cell_start[k], m = b.cell_start[k + 1] - s0;
+        if (m == 0) continue;
+        tmp.resize(int64_t(m) * cout);
+        Eigen::Map<Mat> t(tmp.data(), m, cout);
+        t.noalias() = Eigen::Map<const Mat>(b.a.data() + int64_t(s0) * C, m, C) *
+                      Eigen::Map<const Mat>(filters + int64_t(k) * C * cout, C, cout);
+        for (int32_t i = 0; i < m; ++i) o.row(b.slot_row[s0 + i]) += t.row(i);
+      }
+    }
+  }
+}
+
+// grad_filters[cell, :, :] += sum over rows and edges: (weight * feature(edge)) grad_out[r]^T.
+// grad_out: [rows, cout]; grad_filters: [cells, C, cout]. Threads accumulate privately and are summed in
+// thread order, so results are deterministic for a given thread count.
+template <typename T, typename Index>
+void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                     int cells, const T* grad_out, int cout, T* grad_filters) {
+  using Mat = detail::RowMajor<T>;
+  const int C = f.channels;
+  const int64_t size = int64_t(cells) * C * cout;
+  if (list.rows == 0 || size == 0) return;
+  const bool dense = detail::prefer_dense(corners, list.rows, cells);
+  const int64_t bs = detail::block_rows<T>(dense, cells, C);
+  const int64_t blocks = (list.rows + bs - 1) / bs;
+  std::vector<std::vector<T>> partial(omp_get_max_threads());
+#pragma omp parallel
+  {
+    std::vector<T>& acc = partial[omp_get_thread_num()];
+    acc.assign(size, T(0));
+    detail::Block<T> b;
+    std::vector<T> g;
+#pragma omp for schedule(static)
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+      const int64_t first = blk * bs, count = std::min(bs, list.rows - first);
+      detail::build_block(list, corners, f, cells, dense, first, count, b);
+      Eigen::Map<const Mat> go(grad_out + first * cout, count, cout);
+      if (dense) {
+        Eigen::Map<Mat>(acc.data(), int64_t(cells) * C, cout).noalias() +=
+            Eigen::Map<const Mat>(b.a.data(), count, int64_t(cells) * C).transpose() * go;
+        continue;
+      }
+      for (int k = 0; k < cells; ++k) {
+        const int32_t s0 = b.cell_start[k], m = b.cell_start[k + 1] - s0;
+        if (m == 0) continue;
+        g.resize(int64_t(m) * cout);
+        Eigen::Map<Mat> gk(g.data(), m, cout);
+        for (int32_t i = 0; i < m; ++i) gk.row(i) = go.row(b.slot_row[s0 + i]);
+        Eigen::Map<Mat>(acc.data() + int64_t(k) * C * cout, C, cout).noalias() +=
+            Eigen::Map<const Mat>(b.a.data() + int64_t(s0) * C, m, C).transpose() * gk;
+      }
+    }
+  }
+  for (const auto& acc : partial)
+    if (!acc.empty()) Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, 1>>(grad_filters, size) +=
+                          Eigen::Map<const Eigen::Matrix<T, Eigen::Dynamic, 1>>(acc.data(), size);
+}
+
+}  // namespace dmcf::cpu

@@ -1,0 +1,178 @@
+// Fixed-radius neighbour search on the CPU, free of torch types (cconv.md 3): inclusive L2 radius, squared
+// distances, rows sorted by point index so that results and the float sums built on them are deterministic.
+// Two methods: a uniform grid of cell = radius built by counting sort (bounded, dense point sets: the usual
+// case), and a nanoflann KD-tree for sets whose bounding box would need too many cells.
+#pragma once
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <nanoflann.hpp>
+#include <utility>
+#include <vector>
+
+namespace dmcf::cpu {
+
+enum class SearchMethod { Auto, Grid, KDTree };
+
+template <typename T>
+class UniformGrid {
+ public:
+  // False when the points' bounding box needs more than max_cells cells (then use the KD-tree).
+  bool build(const T* points, int64_t n, T cell, int64_t max_cells) {
+    inv_cell_ = T(1) / cell;
+    for (int a = 0; a < 3; ++a) {
+      T lo = n ? points[a] : T(0), hi = lo;
+      for (int64_t i = 1; i < n; ++i) {
+        lo = std::min(lo, points[3 * i + a]);
+        hi = std::max(hi, points[3 * i + a]);
+      }
+      lo_[a] = lo;
+      const double cells = std::floor(double(hi - lo) * inv_cell_) + 1;
+      if (!(cells <= double(max_cells))) return false;
+      dims_[a] = static_cast<int64_t>(cells);
+    }
+    if (double(dims_[0]) * double(dims_[1]) * double(dims_[2]) > double(max_cells)) return false;
+    // Counting sort by cell, stable: ids within a cell ascend.
+    const int64_t num_cells = dims_[0] * dims_[1] * dims_[2];
+    std::vector<int64_t> cell_of(n);
+    start_.assign(num_cells + 1, 0);
+    for (int64_t i = 0; i < n; ++i) {
+      cell_of[i] = cell_index(points + 3 * i);
+      ++start_[cell_of[i] + 1];
+    }
+    for (int64_t c = 0; c < num_cells; ++c) start_[c + 1] += start_[c];
+    std::vector<int64_t> fill(start_.begin(), start_.end() - 1);
+    ids_.resize(n);
+    sorted_.resize(3 * n);
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t s = fill[cell_of[i]]++;
+      ids_[s] = i;
+      std::copy(points + 3 * i, points + 3 * i + 3, sorted_.data() + 3 * s);
+    }
+    return true;
+  }
+
+  // Calls f(point id, point coordinates) for every point of the cells overlapping the box q +- r.
+  template <typename F>
+  void for_each_candidate(const T q[3], T r, F&& f) const {
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max<int64_t>(0, static_cast<int64_t>(std::floor((q[a] - r - lo_[a]) * inv_cell_)));
+      hi[a] = std::min<int64_t>(dims_[a] - 1, static_cast<int64_t>(std::floor((q[a] + r - lo_[a]) * inv_cell_)));
+      if (lo[a] > hi[a]) return;
+    }
+    for (int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y) {
+        const int64_t row = (z * dims_[1] + y) * dims_[0];
+        for (int64_t s = start_[row + lo[0]], e = start_[row + hi[0] + 1]; s < e; ++s) f(ids_[s], &sorted_[3 * s]);
+      }
+  }
+
+ private:
+  int64_t cell_index(const T* p) const {
+    int64_t c[3];
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp<int64_t>(static_cast<int64_t>(std::floor((p[a] - lo_[a]) * inv_cell_)), 0, dims_[a] - 1);
+    return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
+  }
+
+  T lo_[3] = {0, 0, 0};
+  T inv_cell_ = 1;
+  int64_t dims_[3] = {1, 1, 1};
+  std::vector<int64_t> start_, ids_;
+  std::vector<T> sorted_;
+};
+
+namespace detail {
+
+template <typename T>
+struct PointCloud {
+  const T* p;
+  size_t n;
+  size_t kdtree_get_point_count() const { return n; }
+  T kdtree_get_pt(size_t i, size_t d) const { return p[3 * i + d]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+template <typename T>
+inline T squared_distance(const T* a, const T* b) {
+  const T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
+}  // namespace detail
+
+// Neighbours of each query among points. splits: [num_queries + 1]. alloc(E) returns (int32 index [E],
+// squared distances [E] or null) for the caller's output buffers.
+template <typename T, typename Alloc>
+void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T radius, bool ignore_query_point,
+                   int64_t* splits, Alloc&& alloc, SearchMethod method = SearchMethod::Auto) {
+  using Hit = std::pair<int32_t, T>;
+  const T r2 = radius * radius;
+  UniformGrid<T> grid;
+  const int64_t max_cells =
+      method == SearchMethod::Grid ? std::numeric_limits<int64_t>::max() / 4 : std::max<int64_t>(8 * n, 1 << 12);
+  const bool use_grid = method != SearchMethod::KDTree && grid.build(points, n, radius, max_cells);
+  detail::PointCloud<T> cloud{points, size_t(n)};
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<T, detail::PointCloud<T>>,
+                                                   detail::PointCloud<T>, 3, size_t>;
+  std::unique_ptr<Tree> tree;
+  if (!use_grid) {
+    tree = std::make_unique<Tree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree->buildIndex();
+  }
+  // The KD-tree's radius test is strict: search slightly wider, then apply the inclusive test ourselves.
+  const T tree_r2 = std::nextafter(r2, T(INFINITY)) * T(1 + 1e-5);
+
+  const int threads = std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>((m + 255) / 256)));
+  std::vector<std::vector<Hit>> hits(threads);
+  splits[0] = 0;
+#pragma omp parallel num_threads(threads)
+  for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
+    const int64_t q0 = m * t / threads, q1 = m * (t + 1) / threads;
+    std::vector<Hit>& out = hits[t];
+    std::vector<std::pair<size_t, T>> matches;
+    for (int64_t q = q0; q < q1; ++q) {
+      const T* x = queries + 3 * q;
+      const size_t begin = out.size();
+      auto consider = [&](int64_t j, const T* p) {
+        const T d2 = detail::squared_distance(p, x);
+        if (d2 > r2) return;
+        if (ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2]) return;
+        out.emplace_back(static_cast<int32_t>(j), d2);
+      };
+      if (use_grid) {
+        grid.for_each_candidate(x, radius, consider);
+      } else {
+        matches.clear();
+        nanoflann::SearchParams params;
+        params.sorted = false;
+        tree->radiusSearch(x, tree_r2, matches, params);
+        for (const auto& mt : matches) consider(static_cast<int64_t>(mt.first), points + 3 * mt.first);
+      }
+      std::sort(out.begin() + begin, out.end(), [](const Hit& a, const Hit& b) { return a.first < b.first; });
+      splits[q + 1] = static_cast<int64_t>(out.size() - begin);
+    }
+  }
+  for (int64_t q = 0; q < m; ++q) splits[q + 1] += splits[q];
+  auto [index, distances] = alloc(splits[m]);
+#pragma omp parallel num_threads(threads)
+  for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
+    int64_t o = splits[m * t / threads];
+    for (const Hit& h : hits[t]) {
+      index[o] = h.first;
+      if (distances) distances[o] = h.second;
+      ++o;
+    }
+  }
+}
+
+}  // namespace dmcf::cpu

@@ -1,0 +1,97 @@
+#include "modules/continuous_conv.h"
+
+#include <torch/nn/init.h>
+
+#include <stdexcept>
+
+#include "dmcf/ops.h"
+
+namespace dmcf {
+namespace {
+
+void check_kernel_size(const char* layer, const std::vector<int64_t>& k) {
+  if (k.size() != 3 || k[0] < 1 || k[1] < 1 || k[2] < 1)
+    throw std::invalid_argument(std::string(layer) + ": kernel_size: expected 3 positive sizes [D, H, W]");
+}
+
+at::Tensor extent_of(double radius, const at::Tensor& like) {
+  return at::full({1, 1}, 2 * radius, like.options().requires_grad(false));
+}
+
+}  // namespace
+
+ContinuousConvImpl::ContinuousConvImpl(ContinuousConvOptions options_) : options(std::move(options_)) {
+  check_kernel_size("ContinuousConv", options.kernel_size());
+  window_ = parse_window(options.window());
+  reset();
+}
+
+void ContinuousConvImpl::reset() {
+  const auto& k = options.kernel_size();
+  kernel = register_parameter(
+      "kernel", torch::empty({k[0], k[1], k[2], options.in_channels(), options.out_channels()}));
+  torch::nn::init::uniform_(kernel, -0.05, 0.05);
+  if (options.bias())
+    bias = register_parameter("bias", torch::zeros({options.out_channels()}));
+  else
+    bias = at::Tensor();
+}
+
+NeighborList ContinuousConvImpl::neighbors(const at::Tensor& inp_positions, const at::Tensor& out_positions) const {
+  return find_neighbors(inp_positions, out_positions, options.radius(), window_, options.ignore_query_points());
+}
+
+at::Tensor ContinuousConvImpl::forward(const at::Tensor& inp_features, const at::Tensor& inp_positions,
+                                       const at::Tensor& out_positions, const NeighborList* neighbors) {
+  NeighborList own;
+  if (!neighbors) {
+    own = this->neighbors(inp_positions, out_positions);
+    neighbors = &own;
+  }
+  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
+  at::Tensor out = ops::cconv(kernel, out_positions, extent_of(options.radius(), kernel), at::zeros({3}, none.options()),
+                              inp_positions, inp_features, none, neighbors->index, neighbors->importance,
+                              neighbors->row_splits, options.align_corners(), options.coordinate_mapping(),
+                              options.normalize(), options.interpolation());
+  return bias.defined() ? out + bias : out;
+}
+
+at::Tensor antisymmetric_kernel(const at::Tensor& half) {
+  return at::cat({-at::flip(half, {0, 1, 2}), half}, 1);
+}
+
+AntisymmetricConvImpl::AntisymmetricConvImpl(AntisymmetricConvOptions options_) : options(std::move(options_)) {
+  check_kernel_size("AntisymmetricConv", options.kernel_size());
+  if (options.kernel_size()[1] % 2 != 0)
+    throw std::invalid_argument("AntisymmetricConv: kernel_size: expected an even H (the mirrored axis y), got " +
+                                std::to_string(options.kernel_size()[1]));
+  window_ = parse_window(options.window());
+  reset();
+}
+
+void AntisymmetricConvImpl::reset() {
+  const auto& k = options.kernel_size();
+  half_kernel = register_parameter(
+      "half_kernel", torch::empty({k[0], k[1] / 2, k[2], options.in_channels(), options.out_channels()}));
+  torch::nn::init::uniform_(half_kernel, -0.05, 0.05);
+}
+
+at::Tensor AntisymmetricConvImpl::full_kernel() const { return antisymmetric_kernel(half_kernel); }
+
+NeighborList AntisymmetricConvImpl::neighbors(const at::Tensor& positions) const {
+  return find_neighbors(positions, positions, options.radius(), window_, /*ignore_query_points=*/true);
+}
+
+at::Tensor AntisymmetricConvImpl::forward(const at::Tensor& features, const at::Tensor& positions,
+                                          const NeighborList* neighbors) {
+  NeighborList own;
+  if (!neighbors) {
+    own = this->neighbors(positions);
+    neighbors = &own;
+  }
+  return ops::ascc(full_kernel(), positions, extent_of(options.radius(), half_kernel), features, neighbors->index,
+                   neighbors->importance, neighbors->row_splits, options.align_corners(),
+                   options.coordinate_mapping(), options.interpolation());
+}
+
+}  // namespace dmcf

@@ -1,0 +1,30 @@
+// Neighbour lists for the convolution modules: one radius search plus the window values, computed once and
+// shared by every convolution that reads the same point sets with the same radius.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <string>
+
+namespace dmcf {
+
+// Window functions of cconv.md 2: neighbour importance from the squared distance relative to the radius.
+enum class Window { None, Poly6, Peak };
+
+// "none", "poly6" or "peak"; anything else throws, naming the accepted values.
+Window parse_window(const std::string& name);
+
+struct NeighborList {
+  at::Tensor index;       // [E] int32
+  at::Tensor row_splits;  // [num_queries + 1] int64
+  at::Tensor importance;  // [E] window values, or empty for Window::None
+};
+
+// Neighbours of each query point among points within radius (inclusive), with window importances.
+NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries, double radius, Window window,
+                            bool ignore_query_points);
+
+// The window applied to squared distances (no gradient flows through it).
+at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window);
+
+}  // namespace dmcf
