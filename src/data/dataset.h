@@ -1,0 +1,93 @@
+// Data sets on disk: format detection, streaming readers per split, and writers. A data set is splits
+// (train/valid/test) of trajectories; readers hand out one trajectory at a time so that a multi-GB split is
+// never held whole.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "data/model.h"
+
+namespace dmcf::data {
+
+enum class Format { gns, dmcf, hdf5 };
+const char* format_name(Format f);
+Format format_from_name(const std::string& name);  // throws std::invalid_argument
+
+struct ReadOptions {
+  // false: fill shapes, types and the small arrays but leave position/velocity empty where the format can skip
+  // the bulk data (HDF5); GNS and DMCF must read (and check) everything anyway.
+  bool bulk = true;
+};
+
+class TrajectoryReader {
+ public:
+  virtual ~TrajectoryReader() = default;
+  // Fills `out` with the next trajectory, reusing its buffers. Returns false after the last one. Throws
+  // std::runtime_error naming the file and the trajectory.
+  virtual bool next(Trajectory& out) = 0;
+  // Bytes of the split's files read so far and in all, for progress.
+  virtual std::uint64_t bytes_done() const = 0;
+  virtual std::uint64_t bytes_total() const = 0;
+};
+
+struct Split {
+  std::string name;                // train, valid, test, or the file's stem for a single file
+  std::vector<std::string> files;  // the files holding it, in reading order
+};
+
+struct DataSet {
+  Format format = Format::hdf5;
+  std::string path;
+  Metadata metadata;
+  std::vector<Split> splits;
+
+  std::unique_ptr<TrajectoryReader> open(const Split& split, ReadOptions options = {}) const;
+};
+
+// Detects the format of PATH: a GNS directory (metadata.json + *.tfrecord), a DMCF directory
+// ({train,valid,test}/*.msgpack.zst) or single .msgpack.zst file, an HDF5 directory (*.h5 [+ metadata.json])
+// or single .h5 file. Reads and checks the metadata; throws std::runtime_error naming what is wrong.
+DataSet open_dataset(const std::string& path);
+
+// Writes one data set into a directory, split by split.
+class DataSetWriter {
+ public:
+  virtual ~DataSetWriter() = default;
+  virtual void begin_split(const std::string& name) = 0;
+  virtual void write(const Trajectory& t) = 0;
+  virtual void end_split() = 0;
+  // Writes what needs every trajectory seen (metadata.json with statistics computed where the source had none).
+  virtual void finish() = 0;
+};
+
+// A writer for `format` into directory `dir` (created if missing); `source` is the source's metadata.
+std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source);
+
+// Called with (bytes done, bytes total) of the split being read.
+using ProgressFn = std::function<void(const std::string& split, std::uint64_t done, std::uint64_t total)>;
+
+// Converts a whole data set into directory `dst`. Everything is written into a temporary sibling directory that
+// replaces dst (which must not exist or be empty) only when all of it succeeded.
+void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {});
+
+// Per-split summary for `dmcf inspect`.
+struct TypeCount {
+  std::int64_t min = INT64_MAX, max = 0, total = 0;  // per trajectory (min, max) and over the split
+  std::int64_t trajectories = 0;                      // trajectories that have the type
+};
+struct SplitSummary {
+  std::string name;
+  std::int64_t trajectories = 0;
+  std::int64_t frames_min = INT64_MAX, frames_max = 0;
+  std::int64_t particles_min = INT64_MAX, particles_max = 0;
+  std::int64_t boundary_min = INT64_MAX, boundary_max = 0;
+  std::map<std::int64_t, TypeCount> types;
+};
+SplitSummary summarize(const DataSet& ds, const Split& split, const ProgressFn& progress = {});
+
+}  // namespace dmcf::data

@@ -1,0 +1,289 @@
+#include "data/protobuf.h"
+
+#include <cstring>
+#include <stdexcept>
+
+namespace dmcf::data::pb {
+
+namespace {
+
+enum WireType { varint = 0, fixed64 = 1, len = 2, fixed32 = 5 };
+
+// A view of one message's bytes; `base` is the offset of its first byte in the whole record for messages.
+class Reader {
+ public:
+  Reader(std::string_view s, std::size_t base) : s_(s), base_(base) {}
+  bool done() const { return pos_ >= s_.size(); }
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("malformed protobuf at byte " + std::to_string(base_ + pos_) + ": " + what);
+  }
+
+  std::uint64_t read_varint() {
+    std::uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      if (pos_ >= s_.size()) fail("truncated varint");
+      const auto b = static_cast<unsigned char>(s_[pos_++]);
+      v |= std::uint64_t(b & 0x7f) << shift;
+      if (!(b & 0x80)) return v;
+    }
+    fail("varint longer than 10 bytes");
+  }
+
+  // Reads a tag; returns the field number and sets `wire`.
+  std::uint64_t read_tag(int& wire) {
+    const std::uint64_t tag = read_varint();
+    wire = int(tag & 7);
+    if ((tag >> 3) == 0) fail("field number 0");
+    return tag >> 3;
+  }
+
+  // The payload of a length-delimited field, as a reader positioned at its start.
+  Reader read_len() {
+    const std::uint64_t n = read_varint();
+    if (n > s_.size() - pos_)
+      fail("length " + std::to_string(n) + " runs past the end of its message (" + std::to_string(s_.size() - pos_) +
+           " bytes left)");
+    Reader sub(s_.substr(pos_, std::size_t(n)), base_ + pos_);
+    pos_ += std::size_t(n);
+    return sub;
+  }
+
+  std::uint32_t read_fixed32() {
+    if (s_.size() - pos_ < 4) fail("truncated fixed32");
+    std::uint32_t v;
+    std::memcpy(&v, s_.data() + pos_, 4);  // little-endian on every target we build for
+    pos_ += 4;
+    return v;
+  }
+
+  void skip(int wire) {
+    switch (wire) {
+      case varint: read_varint(); return;
+      case fixed64:
+        if (s_.size() - pos_ < 8) fail("truncated fixed64");
+        pos_ += 8;
+        return;
+      case len: read_len(); return;
+      case fixed32: read_fixed32(); return;
+      default: fail("unsupported wire type " + std::to_string(wire));
+    }
+  }
+
+  void expect(int wire, int want, std::uint64_t field, const char* message) {
+    if (wire != want)
+      fail(std::string(message) + " field " + std::to_string(field) + " has wire type " + std::to_string(wire) +
+           ", expected " + std::to_string(want));
+  }
+
+  std::string_view rest() const { return s_.substr(pos_); }
+
+ private:
+  std::string_view s_;
+  std::size_t base_;
+  std::size_t pos_ = 0;
+};
+
+// Switching to another member of the oneof drops the previous one; the same member again merges (appends).
+void set_kind(Feature& f, Feature::Kind k) {
+  if (f.kind == k) return;
+  f = Feature{};
+  f.kind = k;
+}
+
+void parse_bytes_list(Reader r, Feature& f) {
+  set_kind(f, Feature::Kind::bytes);
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+      continue;
+    }
+    r.expect(wire, len, field, "BytesList");
+    f.bytes.push_back(r.read_len().rest());
+  }
+}
+
+void parse_float_list(Reader r, Feature& f) {
+  set_kind(f, Feature::Kind::floats);
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+    } else if (wire == fixed32) {
+      const std::uint32_t bits = r.read_fixed32();
+      float v;
+      std::memcpy(&v, &bits, 4);
+      f.floats.push_back(v);
+    } else if (wire == len) {
+      Reader packed = r.read_len();
+      const std::string_view b = packed.rest();
+      if (b.size() % 4) packed.fail("packed FloatList of " + std::to_string(b.size()) + " bytes, not a multiple of 4");
+      const std::size_t old = f.floats.size();
+      f.floats.resize(old + b.size() / 4);
+      std::memcpy(f.floats.data() + old, b.data(), b.size());
+    } else {
+      r.expect(wire, len, field, "FloatList");
+    }
+  }
+}
+
+void parse_int64_list(Reader r, Feature& f) {
+  set_kind(f, Feature::Kind::int64s);
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+    } else if (wire == varint) {
+      f.int64s.push_back(std::int64_t(r.read_varint()));
+    } else if (wire == len) {
+      Reader packed = r.read_len();
+      while (!packed.done()) f.int64s.push_back(std::int64_t(packed.read_varint()));
+    } else {
+      r.expect(wire, len, field, "Int64List");
+    }
+  }
+}
+
+void parse_feature(Reader r, Feature& f) {
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field < 1 || field > 3) {
+      r.skip(wire);
+      continue;
+    }
+    r.expect(wire, len, field, "Feature");
+    if (field == 1) parse_bytes_list(r.read_len(), f);
+    if (field == 2) parse_float_list(r.read_len(), f);
+    if (field == 3) parse_int64_list(r.read_len(), f);
+  }
+}
+
+// A map entry {1: string key, 2: value}; the value is parsed by `value` from its reader (or from an empty one
+// when absent, which protobuf reads as the default message).
+template <class ParseValue>
+void parse_map_entry(Reader r, std::string_view& key, ParseValue value) {
+  bool seen_value = false;
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field == 1) {
+      r.expect(wire, len, field, "map entry");
+      key = r.read_len().rest();
+    } else if (field == 2) {
+      r.expect(wire, len, field, "map entry");
+      value(r.read_len());
+      seen_value = true;
+    } else {
+      r.skip(wire);
+    }
+  }
+  if (!seen_value) value(Reader(std::string_view(), 0));
+}
+
+void parse_features(Reader r, std::vector<std::pair<std::string_view, Feature>>& out) {
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+      continue;
+    }
+    r.expect(wire, len, field, "Features");
+    std::string_view key;
+    Feature f;
+    parse_map_entry(r.read_len(), key, [&](Reader v) { parse_feature(v, f); });
+    out.emplace_back(key, std::move(f));
+  }
+}
+
+void parse_feature_list(Reader r, std::vector<Feature>& out) {
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+      continue;
+    }
+    r.expect(wire, len, field, "FeatureList");
+    out.emplace_back();
+    parse_feature(r.read_len(), out.back());
+  }
+}
+
+void parse_feature_lists(Reader r, std::vector<std::pair<std::string_view, std::vector<Feature>>>& out) {
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field != 1) {
+      r.skip(wire);
+      continue;
+    }
+    r.expect(wire, len, field, "FeatureLists");
+    std::string_view key;
+    std::vector<Feature> list;
+    parse_map_entry(r.read_len(), key, [&](Reader v) { parse_feature_list(v, list); });
+    out.emplace_back(key, std::move(list));
+  }
+}
+
+}  // namespace
+
+const Feature* SequenceExample::context_feature(std::string_view key) const {
+  for (auto it = context.rbegin(); it != context.rend(); ++it)
+    if (it->first == key) return &it->second;
+  return nullptr;
+}
+
+const std::vector<Feature>* SequenceExample::feature_list(std::string_view key) const {
+  for (auto it = feature_lists.rbegin(); it != feature_lists.rend(); ++it)
+    if (it->first == key) return &it->second;
+  return nullptr;
+}
+
+SequenceExample parse_sequence_example(std::string_view bytes) {
+  SequenceExample ex;
+  Reader r(bytes, 0);
+  while (!r.done()) {
+    int wire;
+    const auto field = r.read_tag(wire);
+    if (field == 1) {
+      r.expect(wire, len, field, "SequenceExample");
+      parse_features(r.read_len(), ex.context);
+    } else if (field == 2) {
+      r.expect(wire, len, field, "SequenceExample");
+      parse_feature_lists(r.read_len(), ex.feature_lists);
+    } else {
+      r.skip(wire);
+    }
+  }
+  return ex;
+}
+
+std::size_t varint_size(std::uint64_t v) {
+  std::size_t n = 1;
+  while (v >= 0x80) {
+    v >>= 7;
+    ++n;
+  }
+  return n;
+}
+
+void put_varint(std::string& out, std::uint64_t v) {
+  while (v >= 0x80) {
+    out.push_back(char(0x80 | (v & 0x7f)));
+    v >>= 7;
+  }
+  out.push_back(char(v));
+}
+
+void put_len_header(std::string& out, int field, std::uint64_t length) {
+  put_varint(out, std::uint64_t(field) << 3 | len);
+  put_varint(out, length);
+}
+
+}  // namespace dmcf::data::pb

@@ -1,0 +1,108 @@
+// CRC-32C and TFRecord framing, including the real TensorFlow-written samples.
+#include <zlib.h>
+
+#include "data/crc32c.h"
+#include "data/formats.h"
+#include "data/tfrecord.h"
+#include "formats_test_util.h"
+
+using namespace dmcf::data;
+using namespace dmcf::data::test;
+
+TEST_CASE("crc32c matches the Castagnoli check value in both implementations", "[data]") {
+  const char* s = "123456789";
+  CHECK(crc32c(s, 9) == 0xE3069283u);
+  CHECK(crc32c_extend_portable(0, s, 9) == 0xE3069283u);
+  CHECK(crc32c(s, 0) == 0u);
+  // Extending over pieces equals one pass.
+  CHECK(crc32c_extend(crc32c(s, 4), s + 4, 5) == 0xE3069283u);
+}
+
+TEST_CASE("crc32c hardware and table versions agree on every length and alignment", "[data]") {
+  std::mt19937 rng(3);
+  std::vector<unsigned char> buf(1000);
+  for (auto& b : buf) b = static_cast<unsigned char>(rng());
+  for (std::size_t off = 0; off < 9; ++off)
+    for (std::size_t n : {0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 65, 500, 991})
+      REQUIRE(crc32c(buf.data() + off, n) == crc32c_extend_portable(0, buf.data() + off, n));
+}
+
+TEST_CASE("TFRecord writer and reader round-trip records, streamed or whole", "[data]") {
+  TempDir dir;
+  const std::string path = dir / "r.tfrecord";
+  std::vector<std::string> payloads = {"", "x", std::string(100000, 'a')};
+  {
+    TFRecordWriter w(path);
+    for (const auto& p : payloads) w.write(p.data(), p.size());
+    w.begin(6);
+    w.append("abc", 3);
+    w.append("def", 3);
+    w.end();
+    w.close();
+  }
+  payloads.push_back("abcdef");
+  TFRecordReader r(path);
+  RecordBuffer buf;
+  for (std::size_t i = 0; i < payloads.size(); ++i) {
+    REQUIRE(r.next(buf));
+    CHECK(r.record_index() == i);
+    CHECK(std::string(buf.data(), buf.size) == payloads[i]);
+  }
+  CHECK_FALSE(r.next(buf));
+  // Sizes: 16 bytes of framing per record.
+  CHECK(fs::file_size(path) == 16 * 4 + 1 + 100000 + 6);
+}
+
+TEST_CASE("a GZIP-wrapped TFRecord reads like the plain file", "[data]") {
+  TempDir dir;
+  const std::string plain = dir / "p.tfrecord", gz = dir / "p.tfrecord.gz";
+  {
+    TFRecordWriter w(plain);
+    for (int i = 0; i < 5; ++i) {
+      const std::string p(std::size_t(1000 * i), char('a' + i));
+      w.write(p.data(), p.size());
+    }
+    w.close();
+  }
+  const std::string bytes = read_file(plain);
+  gzFile g = gzopen(gz.c_str(), "wb");
+  REQUIRE(g);
+  REQUIRE(gzwrite(g, bytes.data(), unsigned(bytes.size())) == int(bytes.size()));
+  gzclose(g);
+  TFRecordReader r(gz);
+  CHECK(r.source().compressed());
+  RecordBuffer buf;
+  int n = 0;
+  while (r.next(buf)) {
+    CHECK(buf.size == std::size_t(1000 * n));
+    ++n;
+  }
+  CHECK(n == 5);
+}
+
+TEST_CASE("the real TensorFlow TFRecords: framing and CRCs verify, plain and GZIP", "[data]") {
+  if (!have_external()) FAIL("shared/data/external is missing");
+  struct Sample {
+    const char* file;
+    int records;
+    bool gzip;
+  };
+  for (const Sample& s : {Sample{"tfrecord/sketchy_example_data.tfrecords", 4, false},
+                          Sample{"tfrecord/tetrominoes_mini.tfrecords", 10, true}}) {
+    TFRecordReader r(external(s.file));
+    CHECK(r.source().compressed() == s.gzip);
+    RecordBuffer buf;
+    int n = 0;
+    while (r.next(buf)) {
+      ++n;
+      // tf.train.Example: the GNS decoder refuses it with the message users will search for.
+      try {
+        decode_gns_record(buf, test::gns_metadata(2, 2), *std::make_unique<Trajectory>());
+        FAIL("an Example record decoded as GNS");
+      } catch (const std::runtime_error& e) {
+        CHECK(std::string(e.what()) == "not a GNS SequenceExample: missing feature_lists.position");
+      }
+    }
+    CHECK(n == s.records);
+  }
+}
