@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "impl/filter_coordinates.h"
@@ -28,12 +29,14 @@ namespace dmcf::cpu {
 
 using impl::FilterGeometry;
 
-// Interpolation corners of every edge, scales folded into the weights.
+// Interpolation corners of every edge, scales folded into the weights. Uninitialised storage: every
+// entry is written before it is read.
 template <typename T>
 struct EdgeCorners {
   int per_edge = 0;
-  std::vector<int32_t> cell;  // [E * per_edge]
-  std::vector<T> weight;      // [E * per_edge]
+  std::unique_ptr<int32_t[]> cell;  // [E * per_edge]
+  std::unique_ptr<T[]> weight;      // [E * per_edge]
+  int64_t size = 0;                 // E * per_edge
 };
 
 // Per-axis or scalar extents, shared by all rows or one per row.
@@ -61,8 +64,9 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
   EdgeCorners<T> c;
   c.per_edge = geometry.num_corners();
   const int64_t num_edges = splits[rows];
-  c.cell.resize(num_edges * c.per_edge);
-  c.weight.resize(num_edges * c.per_edge);
+  c.size = num_edges * c.per_edge;
+  c.cell.reset(new int32_t[c.size]);
+  c.weight.reset(new T[c.size]);
 #pragma omp parallel for schedule(static)
   for (int64_t r = 0; r < rows; ++r) {
     T ext[3];
@@ -179,6 +183,13 @@ struct Block {
   std::vector<T> a;  // dense [count, cells * C] or sparse [slots, C]
 };
 
+// One scratch block per thread, kept between calls so that repeated operator calls reuse its memory.
+template <typename T>
+Block<T>& thread_block() {
+  thread_local Block<T> block;
+  return block;
+}
+
 template <typename T, typename Index>
 void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
                  bool dense, int64_t first, int64_t count, Block<T>& b) {
@@ -249,7 +260,8 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
 template <typename T>
 bool prefer_dense(const EdgeCorners<T>& corners, int64_t rows, int cells) {
   if (rows == 0) return true;
-  const int64_t live = std::count_if(corners.weight.begin(), corners.weight.end(), [](T w) { return w != T(0); });
+  const int64_t live =
+      std::count_if(corners.weight.get(), corners.weight.get() + corners.size, [](T w) { return w != T(0); });
   return 2 * live >= rows * int64_t(cells);
 }
 
@@ -277,7 +289,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int64_t blocks = (list.rows + bs - 1) / bs;
 #pragma omp parallel
   {
-    detail::Block<T> b;
+    detail::Block<T>& b = detail::thread_block<T>();
     std::vector<T> tmp;
 #pragma omp for schedule(dynamic, 1)
     for (int64_t blk = 0; blk < blocks; ++blk) {
@@ -320,7 +332,7 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
   {
     std::vector<T>& acc = partial[omp_get_thread_num()];
     acc.assign(size, T(0));
-    detail::Block<T> b;
+    detail::Block<T>& b = detail::thread_block<T>();
     std::vector<T> g;
 #pragma omp for schedule(static)
     for (int64_t blk = 0; blk < blocks; ++blk) {

@@ -37,6 +37,24 @@ struct FilterGeometry {
   }
 };
 
+// atan of an argument in [-1, 1], the only range the cylinder-to-cube map needs. float: a polynomial on
+// [0, tan(pi/8)] after the reduction atan(t) = pi/4 + atan((t-1)/(t+1)), within ~2e-7 relative of atanf and
+// several times faster; double: std::atan (the gradient checks run in double).
+template <typename T>
+DMCF_HD T atan_unit(T x) {
+  return std::atan(x);
+}
+
+template <>
+DMCF_HD float atan_unit<float>(float x) {
+  const float a = std::fabs(x);
+  const bool reduce = a > 0.414213562f;
+  const float t = reduce ? (a - 1.0f) / (a + 1.0f) : a;
+  const float z = t * t;
+  const float p = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f) * z * t + t;
+  return std::copysign(reduce ? 0.785398163f + p : p, x);
+}
+
 // Unit ball -> cube, radial stretch: u = q * |q|_2 / |q|_inf (result in [-1, 1]^3).
 template <typename T>
 DMCF_HD void ball_to_cube_radial(T& x, T& y, T& z) {
@@ -82,11 +100,11 @@ DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
   constexpr T kFourOverPi = T(1.27323954473516268615);
   if (std::fabs(y) <= std::fabs(x)) {
     const T t = std::copysign(r, x);
-    y = t * kFourOverPi * std::atan(y / x);
+    y = t * kFourOverPi * atan_unit(y / x);
     x = t;
   } else {
     const T t = std::copysign(r, y);
-    x = t * kFourOverPi * std::atan(x / y);
+    x = t * kFourOverPi * atan_unit(x / y);
     y = t;
   }
 }
