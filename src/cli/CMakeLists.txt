@@ -5,6 +5,7 @@ add_executable(dmcf
 )
 target_link_libraries(dmcf PRIVATE dmcf_core dmcf_warnings)
 if(TARGET dmcf_data)
+  target_sources(dmcf PRIVATE cmd_inspect.cpp cmd_convert.cpp)
   target_link_libraries(dmcf PRIVATE dmcf_data)
   target_compile_definitions(dmcf PRIVATE DMCF_HAVE_DATA)
 endif()
