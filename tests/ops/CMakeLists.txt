@@ -1,0 +1,15 @@
+# Operator correctness tests: dmcf::ops::* against the naive reference in tests/support (cconv.md).
+dmcf_add_test(test_ops LABEL ops
+  SOURCES
+    test_cconv.cpp
+    test_ascc.cpp
+    test_gradients.cpp
+    test_neighbors.cpp
+    test_errors.cpp
+  LIBS dmcf_ops dmcf_test_support)
+
+# Python interop: the schemas, argument names and defaults as torch.ops.dmcf.* sees them. /usr/bin/python3 is
+# Debian's interpreter with python3-torch (the python3 on PATH may be a different one without torch).
+add_test(NAME python_ops
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_ops.py $<TARGET_FILE:dmcf_ops>)
+set_tests_properties(python_ops PROPERTIES LABELS "ops;python" ENVIRONMENT "OMP_NUM_THREADS=2")
