@@ -7,6 +7,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libeigen3-dev libhdf5-dev libnanoflann-dev libyaml-cpp-dev catch2
   nlohmann-json3-dev libmsgpack-cxx-dev libzstd-dev zlib1g-dev
+  clang libclang-rt-14-dev
   python3-torch python3-numpy
 )
 

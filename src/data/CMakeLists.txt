@@ -4,22 +4,20 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 
-# The parsers without file-format libraries beyond zlib/zstd; the fuzz target builds these with clang.
-set(DMCF_DATA_PARSER_SOURCES
+# The fuzz targets (tests/formats) compile these same sources with clang.
+set(DMCF_DATA_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/crc32c.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tfrecord.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/protobuf.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/dmcf_msgpack.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/trajectory.cpp
-  CACHE INTERNAL "dmcf_data sources the fuzz target compiles")
+  ${CMAKE_CURRENT_SOURCE_DIR}/gns.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/dmcf_msgpack.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_format.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/dataset.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/progress.cpp
+  CACHE INTERNAL "the sources of dmcf_data")
 
-add_library(dmcf_data STATIC
-  ${DMCF_DATA_PARSER_SOURCES}
-  gns.cpp
-  hdf5_format.cpp
-  dataset.cpp
-  progress.cpp
-)
+add_library(dmcf_data STATIC ${DMCF_DATA_SOURCES})
 target_include_directories(dmcf_data PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(dmcf_data SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dmcf_data

@@ -117,7 +117,7 @@ void decode_gns_record(RecordBuffer& rec, const Metadata& md, Trajectory& out) {
   const pb::Feature* key = ex.context_feature("key");
   out.key = key && key->kind == pb::Feature::Kind::int64s && !key->int64s.empty() ? key->int64s[0] : 0;
   out.particle_type.resize(std::size_t(n));
-  std::memcpy(out.particle_type.data(), types.data(), types.size());  // little-endian int64, as on the host
+  if (n) std::memcpy(out.particle_type.data(), types.data(), types.size());  // little-endian int64, as the host
 
   out.step_context.clear();
   if (const auto* ctx = ex.feature_list("step_context")) {
@@ -130,7 +130,7 @@ void decode_gns_record(RecordBuffer& rec, const Metadata& md, Trajectory& out) {
                                    " bytes, not a multiple of 4");
         const std::size_t old = out.step_context.size();
         out.step_context.resize(old + v.size() / 4);
-        std::memcpy(out.step_context.data() + old, v.data(), v.size());
+        if (!v.empty()) std::memcpy(out.step_context.data() + old, v.data(), v.size());
       }
     }
     if (out.step_context.size() % std::size_t(md.frames))
@@ -143,6 +143,7 @@ void decode_gns_record(RecordBuffer& rec, const Metadata& md, Trajectory& out) {
   char* dst = rec.data();
   for (const auto& f : *pos)
     for (auto v : f.bytes) {
+      if (v.empty()) continue;  // memmove needs valid pointers even for 0 bytes
       std::memmove(dst, v.data(), v.size());
       dst += v.size();
     }

@@ -123,7 +123,7 @@ void parse_float_list(Reader r, Feature& f) {
       if (b.size() % 4) packed.fail("packed FloatList of " + std::to_string(b.size()) + " bytes, not a multiple of 4");
       const std::size_t old = f.floats.size();
       f.floats.resize(old + b.size() / 4);
-      std::memcpy(f.floats.data() + old, b.data(), b.size());
+      if (!b.empty()) std::memcpy(f.floats.data() + old, b.data(), b.size());
     } else {
       r.expect(wire, len, field, "FloatList");
     }

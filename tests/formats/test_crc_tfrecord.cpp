@@ -106,3 +106,30 @@ TEST_CASE("the real TensorFlow TFRecords: framing and CRCs verify, plain and GZI
     CHECK(n == s.records);
   }
 }
+
+TEST_CASE("the fuzz seeds hold what fuzz_seeds/README.md says", "[data]") {
+  const std::string seeds = std::string(DMCF_SOURCE_DIR) + "/tests/formats/fuzz_seeds/";
+  const Metadata md = gns_metadata(2, 2);
+  TFRecordReader r(seeds + "tfrecord/gns_two_records.tfrecord");
+  RecordBuffer buf;
+  Trajectory t;
+  REQUIRE(r.next(buf));
+  decode_gns_record(buf, md, t);
+  CHECK(t.key == 3);
+  CHECK(t.particle_type == std::vector<std::int64_t>{5, 3});
+  CHECK(t.step_context.size() == 2);
+  REQUIRE(r.next(buf));
+  decode_gns_record(buf, md, t);
+  CHECK(t.key == 4);
+  CHECK(t.step_context.empty());
+  CHECK_FALSE(r.next(buf));
+  TFRecordReader ex(seeds + "tfrecord/example_record.tfrecord");
+  REQUIRE(ex.next(buf));
+  CHECK_THROWS_WITH(decode_gns_record(buf, md, t), "not a GNS SequenceExample: missing feature_lists.position");
+  const auto frames = decode_dmcf_frames(read_file(seeds + "msgpack/two_frames.msgpack"));
+  REQUIRE(frames.size() == 1);
+  CHECK(frames[0].frames == 2);
+  CHECK(frames[0].particles == 2);
+  CHECK(frames[0].boundary_points() == 1);
+  CHECK(frames[0].mass.size() == 2);
+}
