@@ -178,7 +178,17 @@ bool TFRecordReader::next(RecordBuffer& buf) {
   std::uint64_t have = 0;
   while (have < length) {
     const std::uint64_t want = std::min(length - have, source_->remaining() == UINT64_MAX ? step : length - have);
-    if ((have + want + 3) / 4 > buf.storage.size()) buf.storage.resize(std::size_t((have + want + 3) / 4));
+    const auto words = std::size_t((have + want + 3) / 4);
+    if (words > buf.storage.size()) {
+      // Growing a buffer that holds nothing yet: drop the old one first, so that two large buffers (old and
+      // new) never exist at once and nothing is copied. The headroom spares a new allocation (and its page
+      // faults) for each slightly larger record; untouched, it costs no resident memory.
+      if (have == 0 && words > buf.storage.capacity()) {
+        std::vector<float>().swap(buf.storage);
+        buf.storage.reserve(words + words / 2);
+      }
+      buf.storage.resize(words);
+    }
     const std::size_t n = source_->read(buf.data() + have, std::size_t(want));
     have += n;
     offset_ += n;
