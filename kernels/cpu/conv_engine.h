@@ -54,6 +54,31 @@ struct Extents {
   }
 };
 
+namespace detail {
+
+// Edges are mapped in chunks: gathered into structure-of-arrays buffers so that the mapping, the costly part
+// (square roots, divisions, atan), runs as one vectorised loop.
+constexpr int kCornerChunk = 256;
+
+template <impl::Mapping M, typename T>
+void map_chunk(int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
+#pragma omp simd
+  for (int i = 0; i < n; ++i) impl::map_to_unit_cube<M>(x[i], y[i], z[i], ex[i], ey[i], ez[i]);
+}
+
+template <typename T>
+void map_chunk(impl::Mapping m, int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
+  switch (m) {
+    case impl::Mapping::Identity: map_chunk<impl::Mapping::Identity>(n, x, y, z, ex, ey, ez); break;
+    case impl::Mapping::BallToCubeRadial: map_chunk<impl::Mapping::BallToCubeRadial>(n, x, y, z, ex, ey, ez); break;
+    case impl::Mapping::BallToCubeVolumePreserving:
+      map_chunk<impl::Mapping::BallToCubeVolumePreserving>(n, x, y, z, ex, ey, ez);
+      break;
+  }
+}
+
+}  // namespace detail
+
 // Corners of every edge of rows with positions row_pos and edge sources src (relative position
 // src_pos[j] - row_pos[r]). Optional scales: edge_importance [E], src_importance [num sources], and
 // normalize (1 / sum of edge importances of the row, when that sum is non-zero).
@@ -67,30 +92,55 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
   c.size = num_edges * c.per_edge;
   c.cell.reset(new int32_t[c.size]);
   c.weight.reset(new T[c.size]);
+  std::vector<T> row_scale;
+  if (normalize) {
+    row_scale.resize(rows);
 #pragma omp parallel for schedule(static)
-  for (int64_t r = 0; r < rows; ++r) {
-    T ext[3];
-    extents.of_row(r, ext);
-    T row_scale = T(1);
-    if (normalize) {
+    for (int64_t r = 0; r < rows; ++r) {
       T n = T(0);
       for (int64_t e = splits[r]; e < splits[r + 1]; ++e) n += edge_importance ? edge_importance[e] : T(1);
-      if (n != T(0)) row_scale = T(1) / n;
+      row_scale[r] = n != T(0) ? T(1) / n : T(1);
     }
-    const T* x = row_pos + 3 * r;
-    for (int64_t e = splits[r]; e < splits[r + 1]; ++e) {
-      const int64_t j = src[e];
-      const T* y = src_pos + 3 * j;
-      const T p[3] = {y[0] - x[0], y[1] - x[1], y[2] - x[2]};
-      T scale = row_scale;
-      if (edge_importance) scale *= edge_importance[e];
-      if (src_importance) scale *= src_importance[j];
-      int cell[impl::kMaxCorners];
-      T weight[impl::kMaxCorners];
-      impl::filter_corners(geometry, p, ext, cell, weight);
-      for (int k = 0; k < c.per_edge; ++k) {
-        c.cell[e * c.per_edge + k] = cell[k];
-        c.weight[e * c.per_edge + k] = weight[k] * scale;
+  }
+  constexpr int kChunk = detail::kCornerChunk;
+  const int64_t chunks = (num_edges + kChunk - 1) / kChunk;
+#pragma omp parallel
+  {
+    alignas(64) T x[kChunk], y[kChunk], z[kChunk], ex[kChunk], ey[kChunk], ez[kChunk], scale[kChunk];
+#pragma omp for schedule(static)
+    for (int64_t chunk = 0; chunk < chunks; ++chunk) {
+      const int64_t e0 = chunk * kChunk, n = std::min<int64_t>(kChunk, num_edges - e0);
+      int64_t r = std::upper_bound(splits, splits + rows + 1, e0) - splits - 1;  // the row holding edge e0
+      for (int i = 0; i < n; ++i) {
+        const int64_t e = e0 + i;
+        while (splits[r + 1] <= e) ++r;
+        const int64_t j = src[e];
+        const T* a = row_pos + 3 * r;
+        const T* b = src_pos + 3 * j;
+        x[i] = b[0] - a[0];
+        y[i] = b[1] - a[1];
+        z[i] = b[2] - a[2];
+        T ext[3];
+        extents.of_row(r, ext);
+        ex[i] = ext[0];
+        ey[i] = ext[1];
+        ez[i] = ext[2];
+        T s = normalize ? row_scale[r] : T(1);
+        if (edge_importance) s *= edge_importance[e];
+        if (src_importance) s *= src_importance[j];
+        scale[i] = s;
+      }
+      detail::map_chunk(geometry.mapping, static_cast<int>(n), x, y, z, ex, ey, ez);
+      for (int i = 0; i < n; ++i) {
+        const T u[3] = {x[i], y[i], z[i]};
+        int cell[impl::kMaxCorners];
+        T weight[impl::kMaxCorners];
+        impl::unit_cube_corners(geometry, u, cell, weight);
+        const int64_t o = (e0 + i) * c.per_edge;
+        for (int k = 0; k < c.per_edge; ++k) {
+          c.cell[o + k] = cell[k];
+          c.weight[o + k] = weight[k] * scale[i];
+        }
       }
     }
   }

@@ -55,16 +55,16 @@ DMCF_HD float atan_unit<float>(float x) {
   return std::copysign(reduce ? 0.785398163f + p : p, x);
 }
 
+// The mappings below are branch-free (selects, not early returns) so that the CPU kernels vectorise them
+// over edges and CUDA threads do not diverge. Values computed for an unselected case may be inf or NaN.
+
 // Unit ball -> cube, radial stretch: u = q * |q|_2 / |q|_inf (result in [-1, 1]^3).
 template <typename T>
 DMCF_HD void ball_to_cube_radial(T& x, T& y, T& z) {
   const T ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);
-  const T inf_norm = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
-  if (inf_norm < T(1e-8)) {
-    x = y = z = T(0);
-    return;
-  }
-  const T s = std::sqrt(x * x + y * y + z * z) / inf_norm;
+  const T m = ax > ay ? ax : ay;
+  const T inf_norm = m > az ? m : az;
+  const T s = inf_norm < T(1e-8) ? T(0) : std::sqrt(x * x + y * y + z * z) / inf_norm;
   x *= s;
   y *= s;
   z *= s;
@@ -73,57 +73,51 @@ DMCF_HD void ball_to_cube_radial(T& x, T& y, T& z) {
 // Unit ball -> cylinder -> cube, volume preserving (result in [-1, 1]^3).
 template <typename T>
 DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
+  // ball -> cylinder
   const T xy2 = x * x + y * y;
   const T n2 = xy2 + z * z;
-  if (n2 < T(1e-12)) {
-    x = y = z = T(0);
-    return;
-  }
   const T n = std::sqrt(n2);
-  if (T(1.25) * z * z > xy2) {
-    const T s = std::sqrt(T(3) * n / (n + std::fabs(z)));
-    x *= s;
-    y *= s;
-    z = std::copysign(n, z);
-  } else {
-    const T s = n / std::sqrt(xy2);
-    x *= s;
-    y *= s;
-    z *= T(1.5);
-  }
+  const bool cap = T(1.25) * z * z > xy2;
+  const T s_cap = std::sqrt(T(3) * n / (n + std::fabs(z)));
+  const T s_side = n / std::sqrt(xy2);
+  const bool origin = n2 < T(1e-12);
+  const T s = origin ? T(0) : (cap ? s_cap : s_side);
+  x *= s;
+  y *= s;
+  z = origin ? T(0) : (cap ? std::copysign(n, z) : T(1.5) * z);
+  // cylinder -> cube
   const T r2 = x * x + y * y;
-  if (r2 < T(1e-12)) {
-    x = y = T(0);
-    return;
-  }
   const T r = std::sqrt(r2);
+  const bool x_major = std::fabs(y) <= std::fabs(x);
+  const T t = std::copysign(r, x_major ? x : y);
   constexpr T kFourOverPi = T(1.27323954473516268615);
-  if (std::fabs(y) <= std::fabs(x)) {
-    const T t = std::copysign(r, x);
-    y = t * kFourOverPi * atan_unit(y / x);
-    x = t;
-  } else {
-    const T t = std::copysign(r, y);
-    x = t * kFourOverPi * atan_unit(x / y);
-    y = t;
-  }
+  const T a = t * kFourOverPi * atan_unit(x_major ? y / x : x / y);
+  const bool axis = r2 < T(1e-12);
+  const T nx = x_major ? t : a, ny = x_major ? a : t;
+  x = axis ? T(0) : nx;
+  y = axis ? T(0) : ny;
 }
 
-// Relative position p (input minus output) and the filter extent per axis -> u in [-0.5, 0.5]^3.
-template <typename T>
-DMCF_HD void map_to_unit_cube(Mapping mapping, const T p[3], const T extent[3], T u[3]) {
-  if (mapping == Mapping::Identity) {
-    for (int a = 0; a < 3; ++a) u[a] = p[a] / extent[a];
+// Relative position (x, y, z) = p (input minus output), in place -> u in [-0.5, 0.5]^3, for the filter
+// extent (ex, ey, ez). The mapping is a template argument so that loops over edges can vectorise.
+template <Mapping M, typename T>
+DMCF_HD void map_to_unit_cube(T& x, T& y, T& z, T ex, T ey, T ez) {
+  if (M == Mapping::Identity) {
+    x /= ex;
+    y /= ey;
+    z /= ez;
     return;
   }
-  T x = T(2) * p[0] / extent[0], y = T(2) * p[1] / extent[1], z = T(2) * p[2] / extent[2];
-  if (mapping == Mapping::BallToCubeRadial)
+  x = T(2) * x / ex;
+  y = T(2) * y / ey;
+  z = T(2) * z / ez;
+  if (M == Mapping::BallToCubeRadial)
     ball_to_cube_radial(x, y, z);
   else
     ball_to_cube_volume_preserving(x, y, z);
-  u[0] = T(0.5) * x;
-  u[1] = T(0.5) * y;
-  u[2] = T(0.5) * z;
+  x *= T(0.5);
+  y *= T(0.5);
+  z *= T(0.5);
 }
 
 // Up to two (index, weight) pairs along one axis of the grid.
@@ -188,13 +182,11 @@ DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
   }
 }
 
-// All interpolation corners of relative position p: cell k = z*H*W + y*W + x, x fastest.
+// All interpolation corners of a mapped position u: cell k = z*H*W + y*W + x, x fastest.
 // Writes g.num_corners() entries; returns that count.
 template <typename T>
-DMCF_HD int filter_corners(const FilterGeometry<T>& g, const T p[3], const T extent[3], int cell[kMaxCorners],
-                           T weight[kMaxCorners]) {
-  T u[3];
-  map_to_unit_cube(g.mapping, p, extent, u);
+DMCF_HD int unit_cube_corners(const FilterGeometry<T>& g, const T u[3], int cell[kMaxCorners],
+                              T weight[kMaxCorners]) {
   const AxisCorners<T> cx = axis_corners(g, 0, u[0]);
   const AxisCorners<T> cy = axis_corners(g, 1, u[1]);
   const AxisCorners<T> cz = axis_corners(g, 2, u[2]);
