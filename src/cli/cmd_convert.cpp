@@ -11,15 +11,20 @@ namespace dmcf::cli {
 namespace {
 
 const char* const kUsage =
-    "usage: dmcf convert SRC DST [--to gns|dmcf|hdf5]\n"
+    "usage: dmcf convert SRC DST [--to gns|dmcf|hdf5] [--wall-layers N] [--wall-spacing S] [--normal-sigma S]\n"
     "  SRC: any data set `dmcf inspect` reads. DST: a directory that does not exist yet or is empty;\n"
-    "  it appears only once the whole conversion succeeded. --to defaults to hdf5.\n";
+    "  it appears only once the whole conversion succeeded. --to defaults to hdf5.\n"
+    "  For --to dmcf: static non-fluid particles become boundary samples with normals estimated with a\n"
+    "  Gaussian of width --normal-sigma (default: half a cell of a 65-cell grid over the domain), and\n"
+    "  trajectories without boundary samples get --wall-layers (13) lattice layers at --wall-spacing\n"
+    "  (1/130) outside the bounds; --wall-layers 0 adds none.\n";
 
 }  // namespace
 
 int cmd_convert(const Args& args) {
   std::vector<std::string> paths;
   std::string to = "hdf5";
+  data::WriteOptions options;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
@@ -32,6 +37,24 @@ int cmd_convert(const Args& args) {
         return 2;
       }
       to = a == "--to" ? args[++i] : a.substr(5);
+    } else if (a == "--wall-layers" || a == "--wall-spacing" || a == "--normal-sigma") {
+      double v = 0;
+      std::size_t used = 0;
+      try {
+        if (i + 1 < args.size()) v = std::stod(args[i + 1], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      const bool integer = a != "--wall-layers" || v == double(int(v));
+      if (i + 1 >= args.size() || used != args[i + 1].size() || v < 0 || !integer || (a == "--wall-spacing" && v == 0)) {
+        std::fprintf(stderr, "dmcf convert: %s needs a number %s\n%s", a.c_str(),
+                     a == "--wall-layers" ? ">= 0 (an integer)" : a == "--wall-spacing" ? "> 0" : ">= 0", kUsage);
+        return 2;
+      }
+      ++i;
+      if (a == "--wall-layers") options.walls.layers = int(v);
+      if (a == "--wall-spacing") options.walls.spacing = v;
+      if (a == "--normal-sigma") options.normal_sigma = v;
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "dmcf convert: unknown option '%s'\n%s", a.c_str(), kUsage);
       return 2;
@@ -54,7 +77,7 @@ int cmd_convert(const Args& args) {
   data::Progress progress(data::Progress::stderr_is_terminal());
   data::convert_dataset(src, paths[1], format, [&](const std::string& split, std::uint64_t d, std::uint64_t t) {
     progress.update(split, d, t);
-  });
+  }, options);
   progress.finish();
   return 0;
 }

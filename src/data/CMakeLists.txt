@@ -15,6 +15,7 @@ set(DMCF_DATA_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_format.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dataset.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/progress.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/boundary.cpp
   CACHE INTERNAL "the sources of dmcf_data")
 
 add_library(dmcf_data STATIC ${DMCF_DATA_SOURCES})

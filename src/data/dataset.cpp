@@ -110,7 +110,7 @@ void MetadataAccumulator::observe(const Trajectory& t) {
   const std::size_t d = std::size_t(t.dim), n = std::size_t(t.particles), T = std::size_t(t.frames);
   const float* x = t.position.data();
   if (t.position.empty()) return;
-  if (md_.bounds.empty()) {
+  if (md_.bounds.empty() && derive_bounds_) {
     if (lo_.empty()) lo_.assign(d, INFINITY), hi_.assign(d, -INFINITY);
     for (std::size_t i = 0; i < t.position.size(); ++i) {
       lo_[i % d] = std::min(lo_[i % d], double(x[i]));
@@ -287,17 +287,19 @@ std::unique_ptr<TrajectoryReader> DataSet::open(const Split& split, ReadOptions 
   throw std::logic_error("DataSet::open: bad format");
 }
 
-std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source) {
+std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source,
+                                           const WriteOptions& options) {
   fs::create_directories(dir);
   switch (format) {
     case Format::gns: return gns_writer(dir, source);
     case Format::hdf5: return hdf5_writer(dir, source);
-    case Format::dmcf: return dmcf_writer(dir, source);
+    case Format::dmcf: return dmcf_writer(dir, source, options);
   }
   throw std::logic_error("make_writer: bad format");
 }
 
-void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress) {
+void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress,
+                     const WriteOptions& options) {
   const fs::path out(dst);
   if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
     throw std::runtime_error(dst + ": exists and is not an empty directory; refusing to overwrite it");
@@ -307,7 +309,7 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   try {
-    auto writer = make_writer(to, tmp.string(), src.metadata);
+    auto writer = make_writer(to, tmp.string(), src.metadata, options);
     for (const auto& split : src.splits) {
       auto reader = src.open(split);
       writer->begin_split(split.name);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "data/boundary.h"
 #include "data/model.h"
 
 namespace dmcf::data {
@@ -65,15 +66,26 @@ class DataSetWriter {
   virtual void finish() = 0;
 };
 
+// What a writer adds for formats that need more than the source has (DMCF: wall particles and normals).
+struct WriteOptions {
+  // Walls sampled from the bounds for trajectories without boundary samples (DMCF output only).
+  WallSampling walls;
+  // Kernel width for the normals of static non-fluid particles turned into boundary samples (DMCF output);
+  // 0: half a cell of a 65-cell grid over the walls' outer extent, as the reference conversion.
+  double normal_sigma = 0;
+};
+
 // A writer for `format` into directory `dir` (created if missing); `source` is the source's metadata.
-std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source);
+std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source,
+                                           const WriteOptions& options = {});
 
 // Called with (bytes done, bytes total) of the split being read.
 using ProgressFn = std::function<void(const std::string& split, std::uint64_t done, std::uint64_t total)>;
 
 // Converts a whole data set into directory `dst`. Everything is written into a temporary sibling directory that
 // replaces dst (which must not exist or be empty) only when all of it succeeded.
-void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {});
+void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {},
+                     const WriteOptions& options = {});
 
 // Per-split summary for `dmcf inspect`.
 struct TypeCount {

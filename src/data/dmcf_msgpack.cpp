@@ -3,12 +3,14 @@
 #include <zstd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <msgpack.hpp>
 #include <stdexcept>
 
+#include "data/boundary.h"
 #include "data/formats.h"
 
 namespace dmcf::data {
@@ -402,28 +404,24 @@ class DmcfReader final : public TrajectoryReader {
 
 class DmcfWriter final : public DataSetWriter {
  public:
-  DmcfWriter(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source), roles_(source.roles) {}
+  DmcfWriter(std::string dir, const Metadata& source, const WriteOptions& options)
+      : dir_(std::move(dir)), acc_(source, false), source_(source), options_(options) {}
   void begin_split(const std::string& name) override {
     split_ = dir_ + "/" + name;
     std::filesystem::create_directories(split_);
     index_ = 0;
   }
   void write(const Trajectory& t) override {
-    for (auto type : t.particle_type) {
-      const auto it = roles_.find(type);
-      if (it == roles_.end() || it->second != Role::fluid)
-        throw std::runtime_error("DMCF frames hold fluid particles only; trajectory " + std::to_string(t.key) +
-                                 " has particles of type " + std::to_string(type) +
-                                 (it == roles_.end() ? " (no role)" : std::string(" (") + role_name(it->second) + ")"));
-    }
-    acc_.observe(t);
+    const Trajectory d = to_dmcf_trajectory(t, source_, options_);
+    acc_.observe(d);
     char name[48];
     std::snprintf(name, sizeof name, "/sim_%05zu.msgpack.zst", index_++);
-    write_dmcf_file(split_ + name, t);
+    write_dmcf_file(split_ + name, d);
   }
   void end_split() override {}
   void finish() override {
     Metadata md = acc_.result();
+    md.roles = {{0, Role::fluid}};  // what the frames hold now; boundary particles became "box" samples
     if (md.dim != 3) {
       // The frames were padded to 3D; bounds and statistics of the 2D source do not describe them.
       md.bounds.clear();
@@ -436,7 +434,8 @@ class DmcfWriter final : public DataSetWriter {
  private:
   std::string dir_, split_;
   MetadataAccumulator acc_;
-  std::map<std::int64_t, Role> roles_;
+  Metadata source_;
+  WriteOptions options_;
   std::size_t index_ = 0;
 };
 
@@ -446,8 +445,94 @@ std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& fi
   return std::make_unique<DmcfReader>(files);
 }
 
-std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source) {
-  return std::make_unique<DmcfWriter>(dir, source);
+std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
+                                           const WriteOptions& options) {
+  return std::make_unique<DmcfWriter>(dir, source, options);
+}
+
+Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const WriteOptions& options) {
+  const std::size_t n = std::size_t(t.particles), dim = std::size_t(t.dim), frames = std::size_t(t.frames);
+  std::vector<std::size_t> fluid, solid;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto it = md.roles.find(t.particle_type[i]);
+    (it != md.roles.end() && it->second == Role::fluid ? fluid : solid).push_back(i);
+  }
+  Trajectory out;
+  out.key = t.key;
+  out.dim = t.dim;
+  out.frames = t.frames;
+  out.particles = std::int64_t(fluid.size());
+  out.dt = t.dt > 0 ? t.dt : md.dt;
+  out.gravity = t.gravity;
+  out.scene_id = t.scene_id;
+  out.boundary_position = t.boundary_position;
+  out.boundary_normal = t.boundary_normal;
+  const auto gather = [&](const std::vector<float>& per_frame, std::vector<float>& dst) {
+    if (per_frame.empty()) return;
+    dst.reserve(frames * fluid.size() * dim);
+    for (std::size_t f = 0; f < frames; ++f)
+      for (std::size_t i : fluid)
+        dst.insert(dst.end(), per_frame.begin() + std::ptrdiff_t((f * n + i) * dim),
+                   per_frame.begin() + std::ptrdiff_t((f * n + i + 1) * dim));
+  };
+  gather(t.position, out.position);
+  gather(t.velocity, out.velocity);
+  for (std::size_t i : fluid) {
+    out.particle_type.push_back(t.particle_type[i]);
+    if (!t.mass.empty()) out.mass.push_back(t.mass[i]);
+    if (!t.viscosity.empty()) out.viscosity.push_back(t.viscosity[i]);
+  }
+  if (out.velocity.empty() && out.dt > 0 && frames >= 2) {
+    const std::size_t row = fluid.size() * dim;
+    out.velocity.resize(out.position.size());
+    for (std::size_t f = 0; f + 1 < frames; ++f)
+      for (std::size_t k = 0; k < row; ++k)
+        out.velocity[f * row + k] = float((double(out.position[(f + 1) * row + k]) - out.position[f * row + k]) / out.dt);
+    std::copy_n(out.velocity.begin() + std::ptrdiff_t((frames - 2) * row), row,
+                out.velocity.begin() + std::ptrdiff_t((frames - 1) * row));
+  }
+
+  // Non-fluid particles can only be static boundary samples in DMCF data.
+  std::vector<float> points;
+  for (std::size_t i : solid) {
+    for (std::size_t f = 1; f < frames; ++f)
+      if (!std::equal(t.position.begin() + std::ptrdiff_t(i * dim), t.position.begin() + std::ptrdiff_t((i + 1) * dim),
+                      t.position.begin() + std::ptrdiff_t((f * n + i) * dim))) {
+        const auto it = md.roles.find(t.particle_type[i]);
+        throw std::runtime_error("trajectory " + std::to_string(t.key) + ": particle " + std::to_string(i) +
+                                 " (type " + std::to_string(t.particle_type[i]) + ", " +
+                                 (it == md.roles.end() ? "no role" : role_name(it->second)) + ") moves in frame " +
+                                 std::to_string(f) + "; DMCF holds fluid particles and static boundary samples only");
+      }
+    points.insert(points.end(), t.position.begin() + std::ptrdiff_t(i * dim),
+                  t.position.begin() + std::ptrdiff_t((i + 1) * dim));
+  }
+  const bool add_walls = t.boundary_position.empty() && options.walls.layers > 0 && md.bounds.size() == dim;
+  if (!points.empty()) {
+    double sigma = options.normal_sigma;
+    if (!(sigma > 0)) {
+      // Half a cell of a 65-cell grid over the outer extent of the walls (of the points, without bounds).
+      double extent = 0;
+      for (std::size_t d = 0; d < dim; ++d) {
+        double lo = INFINITY, hi = -INFINITY;
+        if (md.bounds.size() == dim) {
+          lo = md.bounds[d][0] - (add_walls ? options.walls.layers * options.walls.spacing : 0);
+          hi = md.bounds[d][1] + (add_walls ? options.walls.layers * options.walls.spacing : 0);
+        } else {
+          for (std::size_t p = d; p < points.size(); p += dim) lo = std::min(lo, double(points[p])), hi = std::max(hi, double(points[p]));
+        }
+        extent = std::max(extent, hi - lo);
+      }
+      sigma = 0.5 * extent / 65;
+    }
+    if (!(sigma > 0)) throw std::runtime_error("trajectory " + std::to_string(t.key) +
+                                               ": cannot estimate boundary normals: the boundary particles span no extent");
+    const std::vector<float> normals = estimate_normals(points, t.dim, sigma);
+    out.boundary_position.insert(out.boundary_position.end(), points.begin(), points.end());
+    out.boundary_normal.insert(out.boundary_normal.end(), normals.begin(), normals.end());
+  }
+  if (add_walls) sample_walls(md.bounds, options.walls, out.boundary_position, out.boundary_normal);
+  return out;
 }
 
 }  // namespace dmcf::data

@@ -32,7 +32,13 @@ std::vector<Trajectory> read_dmcf_file(const std::string& file);
 std::string encode_dmcf_frames(const Trajectory& t);
 void write_dmcf_file(const std::string& file, const Trajectory& t);
 std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files);
-std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source);
+// Non-fluid particles must be static; they become boundary samples with estimated normals. Trajectories
+// without boundary samples get walls sampled from the bounds; missing velocities become forward differences
+// (v_t = (x_{t+1} - x_t) / dt, the last frame repeating the one before), as in the reference conversion.
+std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
+                                           const WriteOptions& options);
+// The trajectory as DMCF holds it (see dmcf_writer).
+Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const WriteOptions& options);
 
 // ---- HDF5 (data/hdf5_format.cpp)
 std::unique_ptr<TrajectoryReader> hdf5_reader(const std::string& file, const Metadata& md, ReadOptions options);
@@ -50,13 +56,16 @@ nlohmann::json metadata_json(const Metadata& md);
 // statistics where the source metadata has none.
 class MetadataAccumulator {
  public:
-  explicit MetadataAccumulator(Metadata source) : md_(std::move(source)) {}
+  // derive_bounds: bounds from the positions' extent when the source has none (GNS needs bounds; the other
+  // formats leave them unknown rather than guess).
+  MetadataAccumulator(Metadata source, bool derive_bounds) : md_(std::move(source)), derive_bounds_(derive_bounds) {}
   void observe(const Trajectory& t);
   // The source metadata completed with what was observed.
   Metadata result() const;
 
  private:
   Metadata md_;
+  bool derive_bounds_;
   std::int64_t frames_ = -1;  // -1 none seen, 0 differing
   std::vector<double> lo_, hi_;
   std::vector<double> vs_, vss_, as_, ass_;

@@ -261,7 +261,7 @@ class GnsReader final : public TrajectoryReader {
 
 class GnsWriter final : public DataSetWriter {
  public:
-  GnsWriter(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source) {}
+  GnsWriter(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source, true) {}
   void begin_split(const std::string& name) override {
     writer_ = std::make_unique<TFRecordWriter>(dir_ + "/" + name + ".tfrecord");
   }

@@ -211,7 +211,7 @@ void write_attr(hid_t g, const char* name, hid_t type, const void* data, hsize_t
 
 class Hdf5Writer final : public DataSetWriter {
  public:
-  Hdf5Writer(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source) { quiet_hdf5(); }
+  Hdf5Writer(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source, false) { quiet_hdf5(); }
   void begin_split(const std::string& name) override {
     path_ = dir_ + "/" + name + ".h5";
     f_ = H5(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);

@@ -3,7 +3,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 
 dmcf_add_test(test_formats LABEL data
-  SOURCES test_crc_tfrecord.cpp test_gns.cpp test_dmcf.cpp test_hdf5.cpp test_bad_input.cpp
+  SOURCES test_crc_tfrecord.cpp test_gns.cpp test_dmcf.cpp test_hdf5.cpp test_bad_input.cpp test_boundary.cpp
   LIBS dmcf_data ${HDF5_C_LIBRARIES} ${ZSTD_LIBRARY})
 # msgpack-c is used header-only and without Boost, as in src/data.
 target_compile_definitions(test_formats PRIVATE MSGPACK_NO_BOOST)

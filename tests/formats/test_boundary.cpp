@@ -1,0 +1,90 @@
+// Boundary samples for DMCF output: walls from the bounds, normals of static particles, the DMCF view of a
+// GNS trajectory.
+#include "data/boundary.h"
+#include "data/dataset.h"
+#include "data/formats.h"
+#include "formats_test_util.h"
+
+using namespace dmcf::data;
+using namespace dmcf::data::test;
+
+TEST_CASE("walls around WaterRamps' bounds: 13 layers at 1/130 fill [0, 0.1] and [0.9, 1], 6084 points", "[data]") {
+  std::vector<float> p, n;
+  sample_walls({{0.1, 0.9}, {0.1, 0.9}}, WallSampling{}, p, n);
+  REQUIRE(p.size() == 2 * 6084u);
+  REQUIRE(n.size() == p.size());
+  for (std::size_t i = 0; i < p.size(); i += 2) {
+    const float x = p[i], y = p[i + 1];
+    REQUIRE((x > 0 && x < 1 && y > 0 && y < 1));
+    REQUIRE_FALSE((x > 0.1f && x < 0.9f && y > 0.1f && y < 0.9f));
+    REQUIRE(std::abs(n[i]) + std::abs(n[i + 1]) == 1.0f);  // an axis unit vector
+    // Into the box: a point left of the box (and not deeper below or above it) points +x.
+    if (x < 0.1f && y > 0.1f && y < 0.9f) REQUIRE(n[i] == 1.0f);
+    if (y > 0.9f && x > 0.1f && x < 0.9f) REQUIRE(n[i + 1] == -1.0f);
+  }
+  std::vector<float> p3, n3;
+  sample_walls({{0, 1}, {0, 1}, {0, 1}}, WallSampling{2, 0.25}, p3, n3);
+  CHECK(p3.size() == 3 * (8 * 8 * 8 - 4 * 4 * 4u));
+  std::vector<float> none, none_n;
+  sample_walls({{0, 1}, {0, 1}}, WallSampling{0, 0.1}, none, none_n);
+  CHECK(none.empty());
+}
+
+TEST_CASE("estimated normals point out of a solid slab and vanish inside it", "[data]") {
+  // A slab of 5 rows (y = 0..4 h) of 41 points at spacing h.
+  const double h = 0.01;
+  std::vector<float> pts;
+  for (int row = 0; row < 5; ++row)
+    for (int col = 0; col < 41; ++col) pts.push_back(float(col * h)), pts.push_back(float(row * h));
+  const auto n = estimate_normals(pts, 2, h);
+  const auto at = [&](int row, int col) { return std::size_t(2 * (row * 41 + col)); };
+  CHECK(n[at(4, 20) + 1] == Approx(1.0).margin(1e-6));   // top row: up
+  CHECK(n[at(0, 20) + 1] == Approx(-1.0).margin(1e-6));  // bottom row: down
+  CHECK(n[at(2, 20)] == 0.0f);                           // middle: no preferred direction
+  CHECK(n[at(2, 20) + 1] == 0.0f);
+  CHECK(n[at(2, 0)] == Approx(-1.0).margin(1e-6));       // left edge: left
+}
+
+TEST_CASE("a GNS trajectory as DMCF: fluid particles, static ones as boundary, walls, forward velocities", "[data]") {
+  Metadata md = gns_metadata(2, 3);
+  Trajectory t = make_trajectory(0, 2, 3, 4, {5, 3});  // particles 1 and 3 are type 3 (kinematic)
+  for (int f = 1; f < 3; ++f)
+    for (int i : {1, 3})
+      for (int d = 0; d < 2; ++d) t.position[std::size_t((f * 4 + i) * 2 + d)] = t.position[std::size_t(i * 2 + d)];
+  const Trajectory d = to_dmcf_trajectory(t, md, WriteOptions{});
+  CHECK(d.particles == 2);
+  CHECK(d.position[2] == t.position[4]);  // fluid particle 2 is DMCF particle 1
+  CHECK(d.boundary_points() == 2 + 6084);
+  CHECK(d.boundary_position[0] == t.position[2]);
+  REQUIRE(d.velocity.size() == d.position.size());
+  CHECK(d.velocity[0] == float((double(t.position[8]) - t.position[0]) / t.dt));  // frame 0 from frames 1 - 0
+  CHECK(d.velocity[8] == d.velocity[4]);                                      // the last repeats the one before
+  t.position[(2 * 4 + 3) * 2] += 0.01f;
+  CHECK_THROWS_WITH(to_dmcf_trajectory(t, md, WriteOptions{}),
+                    Catch::Contains("particle 3 (type 3, kinematic) moves in frame 2"));
+}
+
+TEST_CASE("GNS -> DMCF -> inspect: walls and ramps become boundary samples", "[data]") {
+  TempDir dir;
+  Trajectory t = make_trajectory(0, 2, 4, 6, {5});
+  auto w = make_writer(Format::gns, dir / "gns", gns_metadata(2, 4));
+  w->begin_split("train");
+  w->write(t);
+  w->end_split();
+  w->finish();
+  WriteOptions options;
+  options.walls = WallSampling{1, 0.2};  // 0.8 / 0.2 = 4 inner cells, one layer: 6 x 6 - 4 x 4 = 20 points
+  convert_dataset(open_dataset(dir / "gns"), dir / "dmcf", Format::dmcf, {}, options);
+  const DataSet ds = open_dataset(dir / "dmcf");
+  CHECK(ds.format == Format::dmcf);
+  const SplitSummary s = summarize(ds, ds.splits.at(0));
+  CHECK(s.boundary_max == 20);
+  CHECK(s.types.at(0).total == 6);
+  auto r = ds.open(ds.splits.at(0));
+  Trajectory back;
+  REQUIRE(r->next(back));
+  CHECK(back.dim == 3);  // DMCF is 3D: z = 0
+  CHECK(back.position[0] == t.position[0]);
+  CHECK(back.position[1] == t.position[1]);
+  CHECK(back.position[2] == 0.0f);
+}
