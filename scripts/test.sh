@@ -1,17 +1,27 @@
 #!/usr/bin/env bash
-# What CI runs: system packages, configure, build, and the whole test suite through ctest.
-# Usage: scripts/test.sh [build-dir]   (default: build). Exits non-zero on any failure.
+# What CI runs: system packages, configure, build, the whole test suite through ctest, then the operator
+# tests again under AddressSanitizer + UBSan in a second build.
+# Usage: scripts/test.sh [build-dir]   (default: build; the sanitizer build goes to <build-dir>-sanitize).
+# Exits non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 jobs=$(nproc)
 
 bash scripts/setup.sh
-generator=()
-command -v ninja >/dev/null && generator=(-G Ninja)
-if [ -f "$build/CMakeCache.txt" ] && ! grep -q "CMAKE_GENERATOR:INTERNAL=${generator[1]:-Unix Makefiles}" "$build/CMakeCache.txt"; then
-  generator=()  # keep the generator an existing build directory was made with
-fi
-cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
+
+configure() {  # configure DIR BUILD_TYPE: Ninja for new build directories, else what the directory has
+  local generator=()
+  [ -f "$1/CMakeCache.txt" ] || ! command -v ninja >/dev/null || generator=(-G Ninja)
+  cmake -S . -B "$1" "${generator[@]}" -DCMAKE_BUILD_TYPE="$2"
+}
+
+configure "$build" Release
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
+
+# The Python check loads an uninstrumented interpreter, so it stays out of the sanitizer run.
+configure "$build-sanitize" Sanitize
+cmake --build "$build-sanitize" -j "$jobs" --target test_ops
+ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --test-dir "$build-sanitize" --output-on-failure -j "$jobs" --timeout 1800 -L ops -LE python

@@ -60,6 +60,10 @@ namespace detail {
 // (square roots, divisions, atan), runs as one vectorised loop.
 constexpr int kCornerChunk = 256;
 
+// Below this much work a parallel region costs more than it saves (and, on a loaded machine, waits for
+// descheduled threads): such calls run on the calling thread.
+constexpr int64_t kSerialRows = 4096;
+
 template <impl::Mapping M, typename T>
 void map_chunk(int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
 #pragma omp simd
@@ -95,7 +99,7 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
   std::vector<T> row_scale;
   if (normalize) {
     row_scale.resize(rows);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (rows > detail::kSerialRows)
     for (int64_t r = 0; r < rows; ++r) {
       T n = T(0);
       for (int64_t e = splits[r]; e < splits[r + 1]; ++e) n += edge_importance ? edge_importance[e] : T(1);
@@ -104,7 +108,7 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
   }
   constexpr int kChunk = detail::kCornerChunk;
   const int64_t chunks = (num_edges + kChunk - 1) / kChunk;
-#pragma omp parallel
+#pragma omp parallel if (chunks > 1)
   {
     alignas(64) T x[kChunk], y[kChunk], z[kChunk], ex[kChunk], ey[kChunk], ez[kChunk], scale[kChunk];
 #pragma omp for schedule(static)
@@ -337,7 +341,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool dense = detail::prefer_dense(corners, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
   const int64_t blocks = (list.rows + bs - 1) / bs;
-#pragma omp parallel
+#pragma omp parallel if (blocks > 1)
   {
     detail::Block<T>& b = detail::thread_block<T>();
     std::vector<T> tmp;
@@ -378,7 +382,7 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   std::vector<std::vector<T>> partial(omp_get_max_threads());
-#pragma omp parallel
+#pragma omp parallel if (blocks > 1)
   {
     std::vector<T>& acc = partial[omp_get_thread_num()];
     acc.assign(size, T(0));

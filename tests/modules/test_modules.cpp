@@ -1,0 +1,111 @@
+// ContinuousConv and AntisymmetricConv: parameters, windows, shared neighbour lists, and the ASCC's
+// momentum property at module level.
+#include <ATen/ATen.h>
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "modules/continuous_conv.h"
+#include "support/naive_ops.h"
+
+namespace {
+
+at::Tensor points(int64_t n, bool planar) {
+  at::Tensor p = at::rand({n, 3});
+  if (planar) p.select(1, 2).zero_();
+  return p;
+}
+
+double rel_err(const at::Tensor& got, const at::Tensor& want) {
+  return ((got - want).abs().max() / want.abs().max()).item<double>();
+}
+
+}  // namespace
+
+TEST_CASE("ContinuousConv: parameters, init range and the naive reference with a poly6 window", "[ops]") {
+  at::manual_seed(7);
+  dmcf::ContinuousConv conv(dmcf::ContinuousConvOptions(4, 6, {1, 8, 8}, 0.2)
+                                .window("poly6")
+                                .coordinate_mapping("ball_to_cube_volume_preserving"));
+  REQUIRE(conv->kernel.sizes() == at::IntArrayRef({1, 8, 8, 4, 6}));
+  REQUIRE(conv->bias.sizes() == at::IntArrayRef({6}));
+  CHECK(conv->kernel.abs().max().item<float>() <= 0.05f);
+  CHECK(conv->kernel.abs().max().item<float>() > 0.04f);  // uniform(-0.05, 0.05), 384 draws
+  CHECK(conv->bias.abs().max().item<float>() == 0.0f);
+  CHECK(conv->parameters().size() == 2);
+
+  torch::NoGradGuard no_grad;
+  conv->bias.uniform_(-1, 1);
+  const at::Tensor inp = points(80, true), out = points(30, true), f = at::randn({80, 4});
+  const at::Tensor got = conv->forward(f, inp, out);
+
+  const auto nb = dmcf::naive::naive_radius_search(inp, out, 0.2, false);
+  const at::Tensor window = dmcf::naive::window_poly6(nb.distances / (0.2 * 0.2));
+  const at::Tensor want =
+      dmcf::naive::naive_cconv(conv->kernel, out, at::full({1, 1}, 0.4), at::zeros({3}), inp, f, at::empty({0}),
+                               nb.index, window, nb.row_splits, true, "ball_to_cube_volume_preserving", false,
+                               "linear") +
+      conv->bias;
+  CHECK(rel_err(got, want) < 1e-5);
+
+  // A neighbour list made once gives the same result as the layer's own search.
+  const dmcf::NeighborList shared = conv->neighbors(inp, out);
+  CHECK(at::equal(conv->forward(f, inp, out, &shared), got));
+}
+
+TEST_CASE("ContinuousConv: gradients reach kernel, bias and input features", "[ops]") {
+  at::manual_seed(8);
+  dmcf::ContinuousConv conv(dmcf::ContinuousConvOptions(3, 2, {3, 3, 3}, 0.3).window("poly6"));
+  const at::Tensor p = points(40, false);
+  const at::Tensor f = at::randn({40, 3}).requires_grad_(true);
+  conv->forward(f, p, p).square().sum().backward();
+  CHECK(conv->kernel.grad().abs().sum().item<float>() > 0);
+  CHECK(conv->bias.grad().abs().sum().item<float>() > 0);
+  CHECK(f.grad().abs().sum().item<float>() > 0);
+}
+
+TEST_CASE("ContinuousConv: invalid options are refused", "[ops]") {
+  CHECK_THROWS_WITH(dmcf::ContinuousConv(dmcf::ContinuousConvOptions(3, 2, {3, 3}, 0.3)),
+                    Catch::Contains("kernel_size"));
+  CHECK_THROWS_WITH(dmcf::ContinuousConv(dmcf::ContinuousConvOptions(3, 2, {3, 3, 3}, 0.3).window("gauss")),
+                    Catch::Contains("none, poly6, peak"));
+}
+
+TEST_CASE("AntisymmetricConv: half-kernel parameter, antisymmetric full kernel, zero total output", "[ops]") {
+  at::manual_seed(9);
+  for (const bool planar : {true, false}) {
+    const std::vector<int64_t> ks = planar ? std::vector<int64_t>{1, 8, 8} : std::vector<int64_t>{4, 4, 4};
+    dmcf::AntisymmetricConv ascc(dmcf::AntisymmetricConvOptions(5, planar ? 2 : 3, ks, 0.15));
+    const auto& k = ks;
+    REQUIRE(ascc->half_kernel.sizes() == at::IntArrayRef({k[0], k[1] / 2, k[2], 5, planar ? 2 : 3}));
+    CHECK(ascc->parameters().size() == 1);  // no bias
+
+    const at::Tensor K = ascc->full_kernel();
+    REQUIRE(K.sizes() == at::IntArrayRef({k[0], k[1], k[2], 5, planar ? 2 : 3}));
+    CHECK(at::equal(at::flip(K, {0, 1, 2}), -K));  // K[D-1-z, H-1-y, W-1-x] = -K[z, y, x]
+    CHECK(at::equal(K, dmcf::naive::full_kernel_from_half(ascc->half_kernel)));
+
+    const at::Tensor p = points(300, planar);
+    const at::Tensor f = at::randn({300, 5}).requires_grad_(true);
+    const at::Tensor out = ascc->forward(f, p);
+    const double total = out.sum(0).abs().max().item<double>(), scale = out.abs().sum().item<double>();
+    INFO("planar " << planar << ": |sum out| = " << total << ", sum |out| = " << scale);
+    CHECK(scale > 0);
+    CHECK(total <= 1e-6 * scale);
+
+    // The window is peak, the point itself is excluded: compare with the naive ascc on such lists.
+    const auto nb = dmcf::naive::naive_radius_search(p, p, 0.15, true);
+    const at::Tensor want = dmcf::naive::naive_ascc(K, p, at::full({1, 1}, 0.3), f, nb.index,
+                                                    dmcf::naive::window_peak(nb.distances / (0.15 * 0.15)),
+                                                    nb.row_splits, true, "ball_to_cube_volume_preserving", "linear");
+    CHECK(rel_err(out, want) < 1e-5);
+
+    // Gradients flow through the full-kernel construction into the half kernel.
+    out.square().sum().backward();
+    CHECK(ascc->half_kernel.grad().abs().sum().item<float>() > 0);
+  }
+}
+
+TEST_CASE("AntisymmetricConv: an odd mirrored axis is refused", "[ops]") {
+  CHECK_THROWS_WITH(dmcf::AntisymmetricConv(dmcf::AntisymmetricConvOptions(3, 2, {1, 7, 8}, 0.1)),
+                    Catch::Contains("even H"));
+}
