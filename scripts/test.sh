@@ -23,5 +23,5 @@ ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 # The Python check loads an uninstrumented interpreter, so it stays out of the sanitizer run.
 configure "$build-sanitize" Sanitize
 cmake --build "$build-sanitize" -j "$jobs" --target test_ops
-ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \
+UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$build-sanitize" --output-on-failure -j "$jobs" --timeout 1800 -L ops -LE python
