@@ -20,8 +20,9 @@ configure "$build" Release
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 
-# The Python check loads an uninstrumented interpreter, so it stays out of the sanitizer run.
+# The operator and module tests under the sanitizers; the Python check loads an uninstrumented interpreter,
+# so it stays out.
 configure "$build-sanitize" Sanitize
-cmake --build "$build-sanitize" -j "$jobs" --target test_ops
+cmake --build "$build-sanitize" -j "$jobs" --target test_ops test_modules
 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$build-sanitize" --output-on-failure -j "$jobs" --timeout 1800 -L ops -LE python
