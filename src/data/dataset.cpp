@@ -41,9 +41,9 @@ nlohmann::json read_json_file(const std::string& file) {
   return j;
 }
 
-void write_text_file(const std::string& file, const std::string& text) {
+void write_whole_file(const std::string& file, const std::string& bytes) {
   std::ofstream out(file, std::ios::binary);
-  out << text;
+  out << bytes;
   out.close();
   if (!out) throw std::runtime_error(file + ": write failed");
 }

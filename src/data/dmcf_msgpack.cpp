@@ -365,7 +365,7 @@ void write_dmcf_file(const std::string& file, const Trajectory& t) {
   const std::size_t n = ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), 3);
   if (ZSTD_isError(n)) throw std::runtime_error(file + ": zstd compression failed: " + ZSTD_getErrorName(n));
   packed.resize(n);
-  write_text_file(file, packed);
+  write_whole_file(file, packed);
 }
 
 namespace {
@@ -428,7 +428,7 @@ class DmcfWriter final : public DataSetWriter {
       md.vel_mean.clear(), md.vel_std.clear(), md.acc_mean.clear(), md.acc_std.clear();
       md.dim = 3;
     }
-    write_text_file(dir_ + "/metadata.json", metadata_json(md).dump(2) + "\n");
+    write_whole_file(dir_ + "/metadata.json", metadata_json(md).dump(2) + "\n");
   }
 
  private:

@@ -73,8 +73,8 @@ class MetadataAccumulator {
   double dt_ = 0;
 };
 
-// Writes text to `file` (metadata.json); throws naming the file.
-void write_text_file(const std::string& file, const std::string& text);
+// Writes `bytes` to `file` (metadata.json, a .msgpack.zst); throws naming the file.
+void write_whole_file(const std::string& file, const std::string& bytes);
 nlohmann::json read_json_file(const std::string& file);
 
 }  // namespace dmcf::data

@@ -272,7 +272,11 @@ class GnsWriter final : public DataSetWriter {
       throw std::runtime_error("GNS needs one frame count for the whole data set: trajectory " +
                                std::to_string(t.key) + " has " + std::to_string(t.frames) + " frames, earlier ones " +
                                std::to_string(frames_));
+    if (dim_ && t.dim != dim_)
+      throw std::runtime_error("GNS needs one dim for the whole data set: trajectory " + std::to_string(t.key) +
+                               " has dim " + std::to_string(t.dim) + ", earlier ones " + std::to_string(dim_));
     frames_ = t.frames;
+    dim_ = t.dim;
     acc_.observe(t);
     write_gns_record(*writer_, t);
   }
@@ -286,7 +290,7 @@ class GnsWriter final : public DataSetWriter {
       throw std::runtime_error("GNS metadata needs default_connectivity_radius, which the source does not have");
     if (!(md.dt > 0)) throw std::runtime_error("GNS metadata needs dt, which the source does not have");
     if (md.roles.empty()) md.roles = gns_roles();
-    write_text_file(dir_ + "/metadata.json", gns_metadata_json(md).dump(2) + "\n");
+    write_whole_file(dir_ + "/metadata.json", gns_metadata_json(md).dump(2) + "\n");
   }
 
  private:
@@ -294,6 +298,7 @@ class GnsWriter final : public DataSetWriter {
   MetadataAccumulator acc_;
   std::unique_ptr<TFRecordWriter> writer_;
   std::int64_t frames_ = 0;
+  int dim_ = 0;
 };
 
 }  // namespace

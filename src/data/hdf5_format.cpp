@@ -264,7 +264,7 @@ class Hdf5Writer final : public DataSetWriter {
     if (H5Fflush(f_.get(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error(path_ + ": write failed");
     f_ = H5();
   }
-  void finish() override { write_text_file(dir_ + "/metadata.json", metadata_json(acc_.result()).dump(2) + "\n"); }
+  void finish() override { write_whole_file(dir_ + "/metadata.json", metadata_json(acc_.result()).dump(2) + "\n"); }
 
  private:
   std::string dir_, path_;

@@ -73,8 +73,9 @@ void check_shapes(const Trajectory& t) {
   if (!t.mass.empty() && t.mass.size() != std::size_t(t.particles)) fail("mass", t.particles, t.mass.size());
   if (!t.viscosity.empty() && t.viscosity.size() != std::size_t(t.particles))
     fail("viscosity", t.particles, t.viscosity.size());
-  if (!t.step_context.empty() && t.step_context.size() % std::size_t(t.frames))
-    fail("step_context", t.step_context.size() / t.frames * t.frames, t.step_context.size());
+  if (!t.step_context.empty() && (t.frames == 0 || t.step_context.size() % std::size_t(t.frames)))
+    throw std::runtime_error("step_context has " + std::to_string(t.step_context.size()) +
+                             " values, not a whole number per frame (" + std::to_string(t.frames) + " frames)");
 }
 
 namespace json_field {
