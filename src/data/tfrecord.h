@@ -49,8 +49,6 @@ class TFRecordReader {
   bool next(RecordBuffer& buf);
 
   std::uint64_t record_index() const { return index_ - 1; }  // of the record last returned
-  std::uint64_t record_offset() const { return record_offset_; }
-  const std::string& name() const { return name_; }
   // "NAME: record I at byte offset O" for error messages about the last record.
   std::string where() const;
   const ByteSource& source() const { return *source_; }

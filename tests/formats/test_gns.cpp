@@ -1,4 +1,6 @@
 // GNS: the SequenceExample wire format, metadata.json, and GNS -> HDF5 -> GNS round trips.
+#include <zlib.h>
+
 #include "data/dataset.h"
 #include "data/formats.h"
 #include "formats_test_util.h"
@@ -199,4 +201,19 @@ TEST_CASE("statistics missing from the source are computed from the data when wr
   CHECK(out.vel_std == std::vector<double>{0.0, 0.0});
   CHECK(out.acc_mean == std::vector<double>{0.0, 0.0});
   CHECK(out.bounds == std::vector<std::array<double, 2>>{{0.0, 4.0}, {-8.0, 0.0}});
+}
+
+TEST_CASE("a GNS data set whose .tfrecord is GZIP-wrapped reads the same", "[data]") {
+  TempDir dir;
+  const std::vector<Trajectory> train = {make_trajectory(0, 2, 5, 30), make_trajectory(1, 2, 5, 31)};
+  write_gns(dir.str(), gns_metadata(2, 5), train, {});
+  const std::string bytes = read_file(dir / "train.tfrecord");
+  gzFile g = gzopen((dir / "train.tfrecord").c_str(), "wb");
+  REQUIRE(g);
+  REQUIRE(gzwrite(g, bytes.data(), unsigned(bytes.size())) == int(bytes.size()));
+  gzclose(g);
+  REQUIRE(read_file(dir / "train.tfrecord").substr(0, 2) == "\x1f\x8b");
+  const auto back = read_split(open_dataset(dir.str()), "train");
+  REQUIRE(back.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) require_same(train[i], back[i]);
 }
