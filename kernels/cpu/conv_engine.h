@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "impl/filter_coordinates.h"
@@ -29,14 +30,52 @@ namespace dmcf::cpu {
 
 using impl::FilterGeometry;
 
-// Interpolation corners of every edge, scales folded into the weights. Uninitialised storage: every
-// entry is written before it is read.
+// An array whose memory goes back to a per-thread free list instead of the allocator: repeated operator
+// calls then reuse pages that are already mapped (a fresh page costs a fault on first touch, which was
+// ~10% of a forward). Contents are unspecified on acquisition.
+template <typename T>
+class ReusedArray {
+ public:
+  ReusedArray() = default;
+  explicit ReusedArray(size_t n) {
+    auto& pool = free_list();
+    if (!pool.empty()) {
+      data_ = std::move(pool.back());
+      pool.pop_back();
+    }
+    if (data_.size() < n) data_.resize(n);
+  }
+  ReusedArray(ReusedArray&& o) noexcept : data_(std::exchange(o.data_, {})) {}
+  ReusedArray& operator=(ReusedArray&& o) noexcept {
+    if (this != &o) {
+      release();
+      data_ = std::exchange(o.data_, {});
+    }
+    return *this;
+  }
+  ~ReusedArray() { release(); }
+  T& operator[](int64_t i) { return data_[i]; }
+  const T& operator[](int64_t i) const { return data_[i]; }
+  const T* data() const { return data_.data(); }
+
+ private:
+  void release() {
+    if (data_.capacity()) free_list().push_back(std::exchange(data_, {}));
+  }
+  static std::vector<std::vector<T>>& free_list() {
+    thread_local std::vector<std::vector<T>> pool;
+    return pool;
+  }
+  std::vector<T> data_;
+};
+
+// Interpolation corners of every edge, scales folded into the weights.
 template <typename T>
 struct EdgeCorners {
   int per_edge = 0;
-  std::unique_ptr<int32_t[]> cell;  // [E * per_edge]
-  std::unique_ptr<T[]> weight;      // [E * per_edge]
-  int64_t size = 0;                 // E * per_edge
+  int64_t size = 0;             // E * per_edge
+  ReusedArray<int32_t> cell;    // [size]
+  ReusedArray<T> weight;        // [size]
 };
 
 // Per-axis or scalar extents, shared by all rows or one per row.
@@ -94,8 +133,8 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
   c.per_edge = geometry.num_corners();
   const int64_t num_edges = splits[rows];
   c.size = num_edges * c.per_edge;
-  c.cell.reset(new int32_t[c.size]);
-  c.weight.reset(new T[c.size]);
+  c.cell = ReusedArray<int32_t>(c.size);
+  c.weight = ReusedArray<T>(c.size);
   std::vector<T> row_scale;
   if (normalize) {
     row_scale.resize(rows);
@@ -315,7 +354,7 @@ template <typename T>
 bool prefer_dense(const EdgeCorners<T>& corners, int64_t rows, int cells) {
   if (rows == 0) return true;
   const int64_t live =
-      std::count_if(corners.weight.get(), corners.weight.get() + corners.size, [](T w) { return w != T(0); });
+      std::count_if(corners.weight.data(), corners.weight.data() + corners.size, [](T w) { return w != T(0); });
   return 2 * live >= rows * int64_t(cells);
 }
 
