@@ -300,9 +300,11 @@ std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir
 
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress,
                      const WriteOptions& options) {
-  const fs::path out(dst);
+  fs::path out = fs::path(dst).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();  // "out/" names the directory "out"
   if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
     throw std::runtime_error(dst + ": exists and is not an empty directory; refusing to overwrite it");
+  if (out.empty()) throw std::runtime_error("convert: the destination path is empty");
   if (fs::weakly_canonical(out) == fs::weakly_canonical(fs::path(src.path)))
     throw std::runtime_error(dst + ": is the source itself");
   const fs::path tmp = out.string() + ".partial-" + std::to_string(::getpid());

@@ -193,7 +193,11 @@ TEST_CASE("a failed conversion leaves no output, and a non-empty destination is 
     CHECK_THROWS_WITH(convert_dataset(open_dataset(dir / "src"), dir / "out", to), Contains("truncated"));
     CHECK_FALSE(fs::exists(dir / "out"));
   }
-  for (const auto& e : fs::directory_iterator(dir.str())) CHECK(e.path().filename() == "src");
+  for (const auto& e : fs::directory_iterator(dir.str())) CHECK(e.path().filename() == "src");  // no leftovers
+  // A trailing slash names the same directory; the temporary one is its sibling, not inside it.
+  three_records(dir / "src2");
+  convert_dataset(open_dataset(dir / "src2"), dir / "out2/", Format::hdf5);
+  CHECK(fs::exists(dir / "out2/train.h5"));
   fs::create_directories(dir / "full");
   write_file(dir / "full/x", "x");
   CHECK_THROWS_WITH(convert_dataset(open_dataset(dir / "src"), dir / "full", Format::hdf5),
