@@ -10,4 +10,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/CMakeLists.txt)
   add_subdirectory(data)
 endif()
 
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sph/CMakeLists.txt)
+  add_subdirectory(sph)
+endif()
+
 add_subdirectory(cli)

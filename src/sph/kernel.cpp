@@ -1,0 +1,67 @@
+#include "sph/kernel.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace dmcf::sph {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+KernelType kernel_from_name(const std::string& name) {
+  if (name == "quintic") return KernelType::quintic;
+  if (name == "wendland") return KernelType::wendland;
+  throw std::invalid_argument("expected 'quintic' or 'wendland', found '" + name + "'");
+}
+
+const char* kernel_name(KernelType k) { return k == KernelType::quintic ? "quintic" : "wendland"; }
+
+Kernel::Kernel(KernelType type, int dim, double h) : type_(type), dim_(dim), h_(h), inv_h_(1 / h) {
+  if (dim < 1 || dim > 3) throw std::invalid_argument("kernel dimension must be 1, 2 or 3");
+  const double hd = std::pow(h, dim);
+  if (type == KernelType::quintic) {
+    support_ = 3 * h;
+    const double s[3] = {1.0 / 120, 7.0 / (478 * kPi), 3.0 / (359 * kPi)};
+    sigma_ = s[dim - 1] / hd;
+  } else {
+    support_ = 2 * h;
+    // 1D uses the one-dimensional Wendland C2 function (1 - q/2)^3 (1.5 q + 1).
+    const double s[3] = {3.0 / 4, 7.0 / (4 * kPi), 21.0 / (16 * kPi)};
+    sigma_ = s[dim - 1] / hd;
+  }
+}
+
+double Kernel::w(double r) const {
+  const double q = r * inv_h_;
+  if (type_ == KernelType::quintic) {
+    if (q >= 3) return 0;
+    const double a = 3 - q, b = 2 - q, c = 1 - q;
+    double v = a * a * a * a * a;
+    if (q < 2) v -= 6 * b * b * b * b * b;
+    if (q < 1) v += 15 * c * c * c * c * c;
+    return sigma_ * v;
+  }
+  if (q >= 2) return 0;
+  const double t = 1 - 0.5 * q;
+  if (dim_ == 1) return sigma_ * t * t * t * (1.5 * q + 1);
+  return sigma_ * t * t * t * t * (2 * q + 1);
+}
+
+double Kernel::dw(double r) const {
+  const double q = r * inv_h_;
+  if (type_ == KernelType::quintic) {
+    if (q >= 3) return 0;
+    const double a = 3 - q, b = 2 - q, c = 1 - q;
+    double v = -5 * a * a * a * a;
+    if (q < 2) v += 30 * b * b * b * b;
+    if (q < 1) v -= 75 * c * c * c * c;
+    return sigma_ * v * inv_h_;
+  }
+  if (q >= 2) return 0;
+  const double t = 1 - 0.5 * q;
+  if (dim_ == 1) return -3 * sigma_ * q * t * t * inv_h_;
+  return -5 * sigma_ * q * t * t * t * inv_h_;
+}
+
+}  // namespace dmcf::sph
