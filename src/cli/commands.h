@@ -17,6 +17,7 @@ struct Command {
 int cmd_version(const Args& args);
 int cmd_inspect(const Args& args);
 int cmd_convert(const Args& args);
+int cmd_generate(const Args& args);
 
 // The table main() dispatches on, in the order `dmcf --help` lists them.
 const std::vector<Command>& commands();

@@ -22,12 +22,13 @@ Kernel::Kernel(KernelType type, int dim, double h) : type_(type), dim_(dim), h_(
   const double hd = std::pow(h, dim);
   if (type == KernelType::quintic) {
     support_ = 3 * h;
-    const double s[3] = {1.0 / 120, 7.0 / (478 * kPi), 3.0 / (359 * kPi)};
+    // 3D: 1/(120 pi) integrates to one; the 3/(359 pi) quoted in sph.md (and some codes) is 0.3% off.
+    const double s[3] = {1.0 / 120, 7.0 / (478 * kPi), 1.0 / (120 * kPi)};
     sigma_ = s[dim - 1] / hd;
   } else {
     support_ = 2 * h;
     // 1D uses the one-dimensional Wendland C2 function (1 - q/2)^3 (1.5 q + 1).
-    const double s[3] = {3.0 / 4, 7.0 / (4 * kPi), 21.0 / (16 * kPi)};
+    const double s[3] = {5.0 / 8, 7.0 / (4 * kPi), 21.0 / (16 * kPi)};
     sigma_ = s[dim - 1] / hd;
   }
 }
