@@ -45,7 +45,7 @@ at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, cons
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       const T* f = in.features.data_ptr<T>();
-      const EdgeFeatures<T> pair{FeatureMode::Sum, f, f, static_cast<int>(s.cin)};
+      const EdgeFeatures<T> pair{FeatureMode::Sum, f, f, static_cast<int>(s.cin), s.num_inp};
       apply(in.list<Index>(), in.corners<T, Index>(g), pair, g.num_cells(), in.filters.data_ptr<T>(),
             static_cast<int>(s.cout), out.data_ptr<T>());
     });
@@ -82,15 +82,15 @@ std::tuple<at::Tensor, at::Tensor> ascc_backward_cpu(
         // d out_i / d f_i sums the row's own edges; d out_i / d f_j is the transposed pass over inverted lists.
         const at::Tensor wt = transposed_filters(in.filters);
         T* df = grad_features.data_ptr<T>();
-        apply(list, corners, EdgeFeatures<T>{FeatureMode::Row, nullptr, grad.data_ptr<T>(), cout}, cells,
+        apply(list, corners, EdgeFeatures<T>{FeatureMode::Row, nullptr, grad.data_ptr<T>(), cout, 0}, cells,
               wt.data_ptr<T>(), cin, df);
         const InvertedLists inv = invert(list, s.num_inp);
-        apply(inv.view(), corners, EdgeFeatures<T>{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout}, cells,
+        apply(inv.view(), corners, EdgeFeatures<T>{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out}, cells,
               wt.data_ptr<T>(), cin, df);
       }
       if (need_filters_grad) {
         const T* f = in.features.data_ptr<T>();
-        filter_gradient(list, corners, EdgeFeatures<T>{FeatureMode::Sum, f, f, cin}, cells, grad.data_ptr<T>(), cout,
+        filter_gradient(list, corners, EdgeFeatures<T>{FeatureMode::Sum, f, f, cin, s.num_inp}, cells, grad.data_ptr<T>(), cout,
                         grad_filters.data_ptr<T>());
       }
     });

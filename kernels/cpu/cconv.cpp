@@ -49,7 +49,8 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       const auto corners = in.corners<T, Index>(g, normalize);
-      const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin)};
+      const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
+                              s.num_inp};
       apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
             out.data_ptr<T>());
     });
@@ -89,11 +90,11 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
         // The transposed convolution: over the inverted lists, same corners, filters as [cells, Cout, Cin].
         const InvertedLists inv = invert(list, s.num_inp);
         const at::Tensor wt = transposed_filters(in.filters);
-        const EdgeFeatures<T> f{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout};
+        const EdgeFeatures<T> f{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out};
         apply(inv.view(), corners, f, g.num_cells(), wt.data_ptr<T>(), cin, grad_features.data_ptr<T>());
       }
       if (need_filters_grad) {
-        const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, cin};
+        const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, cin, s.num_inp};
         filter_gradient(list, corners, f, g.num_cells(), grad.data_ptr<T>(), cout, grad_filters.data_ptr<T>());
       }
     });

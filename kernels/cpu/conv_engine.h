@@ -235,9 +235,10 @@ enum class FeatureMode { Source, Row, Sum };
 template <typename T>
 struct EdgeFeatures {
   FeatureMode mode;
-  const T* src;  // [num sources, channels]
+  const T* src;  // [sources, channels]
   const T* row;  // [rows, channels]
   int channels;
+  int64_t sources;  // rows of src
 };
 
 namespace detail {
@@ -349,13 +350,20 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
   }
 }
 
-// Dense when the corners of an average row cover at least half of the cells.
+// Non-zero corner weights: an upper bound of the touched (row, cell) pairs.
 template <typename T>
-bool prefer_dense(const EdgeCorners<T>& corners, int64_t rows, int cells) {
-  if (rows == 0) return true;
-  const int64_t live =
-      std::count_if(corners.weight.data(), corners.weight.data() + corners.size, [](T w) { return w != T(0); });
-  return 2 * live >= rows * int64_t(cells);
+int64_t live_corners(const EdgeCorners<T>& corners) {
+  return std::count_if(corners.weight.data(), corners.weight.data() + corners.size, [](T w) { return w != T(0); });
+}
+
+// Dense im2col when the corners of an average row cover at least half of the cells.
+inline bool prefer_dense(int64_t live, int64_t rows, int cells) { return 2 * live >= rows * int64_t(cells); }
+
+// Transforming every source by every cell first costs sources * cells products of the filter; the im2col
+// costs one per touched (row, cell) pair. The first wins when many rows read few sources: the feature
+// gradient of a fine-from-coarse convolution, or the forward of a coarse-to-fine one.
+inline bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells) {
+  return 2 * sources * int64_t(cells) < std::min(live, rows * int64_t(cells));
 }
 
 // Rows per block: the dense im2col block stays near 256 KB (L2); sparse blocks are larger so that the
@@ -365,6 +373,44 @@ int64_t block_rows(bool dense, int cells, int channels) {
   if (!dense) return 256;
   const int64_t row_bytes = int64_t(cells) * std::max(channels, 1) * int64_t(sizeof(T));
   return std::clamp<int64_t>((256 << 10) / row_bytes, 8, 256);
+}
+
+// apply() for source features by transforming first: H[j, k] = filters[k]^T src[j] for every source j and
+// cell k (one GEMM per chunk of sources), then out[r] += sum of weight * H[src(e), cell] along the edges.
+template <typename T, typename Index>
+void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                           int cells, const T* filters, int cout, T* out) {
+  using Mat = RowMajor<T>;
+  const int C = f.channels, per = corners.per_edge;
+  const int64_t width = int64_t(cells) * cout;
+  // filters [cells, C, cout] -> [C, cells * cout], the right-hand side of the transform.
+  std::vector<T> wide(int64_t(C) * width);
+  for (int k = 0; k < cells; ++k)
+    for (int c = 0; c < C; ++c)
+      std::copy(filters + (int64_t(k) * C + c) * cout, filters + (int64_t(k) * C + c + 1) * cout,
+                wide.data() + c * width + int64_t(k) * cout);
+  ReusedArray<T> h(f.sources * width);
+  constexpr int64_t kSources = 256;
+  const int64_t chunks = (f.sources + kSources - 1) / kSources;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (int64_t chunk = 0; chunk < chunks; ++chunk) {
+    const int64_t j0 = chunk * kSources, n = std::min(kSources, f.sources - j0);
+    Eigen::Map<Mat>(&h[j0 * width], n, width).noalias() =
+        Eigen::Map<const Mat>(f.src + j0 * C, n, C) * Eigen::Map<const Mat>(wide.data(), C, width);
+  }
+  const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
+#pragma omp parallel for schedule(dynamic, 64) if (blocks > 1)
+  for (int64_t r = 0; r < list.rows; ++r) {
+    T* o = out + r * cout;
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t id = list.id(e) * per;
+      const T* hj = h.data() + int64_t(list.src[e]) * width;
+      for (int k = 0; k < per; ++k) {
+        const T w = corners.weight[id + k];
+        if (w != T(0)) axpy(cout, w, hj + int64_t(corners.cell[id + k]) * cout, o);
+      }
+    }
+  }
 }
 
 }  // namespace detail
@@ -377,7 +423,10 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   using Mat = detail::RowMajor<T>;
   const int C = f.channels;
   if (list.rows == 0 || C == 0 || cout == 0) return;
-  const bool dense = detail::prefer_dense(corners, list.rows, cells);
+  const int64_t live = detail::live_corners(corners);
+  if (f.mode == FeatureMode::Source && detail::prefer_transform_first(live, list.rows, f.sources, cells))
+    return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
+  const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
   const int64_t blocks = (list.rows + bs - 1) / bs;
 #pragma omp parallel if (blocks > 1)
@@ -417,7 +466,7 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
   const int C = f.channels;
   const int64_t size = int64_t(cells) * C * cout;
   if (list.rows == 0 || size == 0) return;
-  const bool dense = detail::prefer_dense(corners, list.rows, cells);
+  const bool dense = detail::prefer_dense(detail::live_corners(corners), list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   std::vector<std::vector<T>> partial(omp_get_max_threads());

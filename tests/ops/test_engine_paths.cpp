@@ -1,0 +1,57 @@
+// The CPU engine picks, per call, between a dense im2col, a sparse per-cell im2col and transform-first
+// (every source times every kernel cell, then a gather along the edges). Cross-scale pairs in both
+// directions drive the choice to each strategy; all must agree with the naive reference, forward and
+// gradients, in float64.
+#include <ATen/ATen.h>
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "test_helpers.h"
+
+using namespace dmcf::test;
+
+namespace {
+
+void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks) {
+  const int64_t cin = 3, cout = 4;
+  const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, radius, false, true);
+  INFO(out_pos.size(0) << " outputs from " << inp_pos.size(0) << " inputs, " << nb.index.numel() << " edges");
+  REQUIRE(nb.index.numel() > 0);
+  const at::Tensor importance = dmcf::naive::window_poly6(nb.distances / (radius * radius));
+  const at::Tensor extents = at::full({1, 1}, 2 * radius, f64()), offset = at::zeros({3}, f64());
+  const at::Tensor imp = at::rand({inp_pos.size(0)}, f64());
+  at::manual_seed(3);
+  const at::Tensor filters = at::randn({ks[0], ks[1], ks[2], cin, cout}, f64());
+  const at::Tensor feats = at::randn({inp_pos.size(0), cin}, f64());
+  const at::Tensor probe = at::randn({out_pos.size(0), cout}, f64());
+  at::Tensor grads[2][2];
+  at::Tensor outs[2];
+  for (int impl = 0; impl < 2; ++impl) {
+    const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
+    const at::Tensor out =
+        impl == 0 ? dmcf::ops::cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance, nb.row_splits,
+                                     true, "ball_to_cube_volume_preserving", false, "linear")
+                  : dmcf::naive::naive_cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance,
+                                             nb.row_splits, true, "ball_to_cube_volume_preserving", false, "linear");
+    (out * probe).sum().backward();
+    outs[impl] = out.detach();
+    grads[impl][0] = w.grad();
+    grads[impl][1] = f.grad();
+  }
+  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
+  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
+  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+}
+
+}  // namespace
+
+TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions match the naive reference", "[ops]") {
+  at::manual_seed(61);
+  const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
+  check_pair(fine2, coarse2, 0.3, {1, 8, 8});  // many rows, few sources: transform-first forward
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8});  // few rows, many sources: dense forward, transform-first gradient
+  check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
+  const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
+  check_pair(fine3, coarse3, 0.45, {3, 4, 4});
+  check_pair(coarse3, fine3, 0.45, {3, 4, 4});
+}
