@@ -82,6 +82,7 @@ class Hdf5Reader final : public TrajectoryReader {
     }
     return true;
   }
+  // HDF5 does not tell how far into the file a group lies: progress counts groups, scaled to the file size.
   std::uint64_t bytes_done() const override { return groups_.empty() ? total_ : total_ * index_ / groups_.size(); }
   std::uint64_t bytes_total() const override { return total_; }
 

@@ -60,6 +60,11 @@ inline void write_file(const std::string& path, const std::string& bytes) {
   REQUIRE(out);
 }
 
+// Bit-for-bit equality (== on floats would accept -0 for 0 and reject equal NaNs).
+inline bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * 4) == 0);
+}
+
 // A trajectory of random positions, with types drawn from `types`.
 inline Trajectory make_trajectory(std::int64_t key, int dim, std::int64_t frames, std::int64_t particles,
                                   std::vector<std::int64_t> types = {5}, unsigned seed = 1) {

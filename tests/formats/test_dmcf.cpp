@@ -125,8 +125,7 @@ TEST_CASE("DMCF -> HDF5 -> DMCF preserves every bit of canyon", "[data]") {
   Trajectory t;
   REQUIRE(r->next(t));
   const Trajectory& o = orig[0];
-  REQUIRE(t.position.size() == o.position.size());
-  CHECK(std::memcmp(t.position.data(), o.position.data(), o.position.size() * 4) == 0);
+  CHECK(same_bits(t.position, o.position));
   CHECK(t.particle_type == o.particle_type);
   CHECK(t.velocity == o.velocity);
   CHECK(t.boundary_position == o.boundary_position);

@@ -41,10 +41,8 @@ void require_same(const Trajectory& a, const Trajectory& b) {
   REQUIRE(a.dim == b.dim);
   CHECK(a.key == b.key);
   CHECK(a.particle_type == b.particle_type);
-  REQUIRE(a.position.size() == b.position.size());
-  CHECK(std::memcmp(a.position.data(), b.position.data(), a.position.size() * 4) == 0);
-  REQUIRE(a.step_context.size() == b.step_context.size());
-  CHECK(std::memcmp(a.step_context.data(), b.step_context.data(), a.step_context.size() * 4) == 0);
+  CHECK(same_bits(a.position, b.position));
+  CHECK(same_bits(a.step_context, b.step_context));
 }
 
 }  // namespace
