@@ -85,17 +85,27 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
       using Index = decltype(tag);
       const auto list = in.list<Index>();
       const auto corners = in.corners<T, Index>(g, normalize);
-      const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout);
+      const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout), cells = g.num_cells();
+      // Many rows reading few sources (a coarse-to-fine convolution): group the filter gradient by source.
+      const bool by_source = need_filters_grad && reads_few_sources(corners, list.rows, s.num_inp, cells);
+      InvertedLists inv;
+      if (need_features_grad || by_source) inv = invert(list, s.num_inp);
       if (need_features_grad) {
         // The transposed convolution: over the inverted lists, same corners, filters as [cells, Cout, Cin].
-        const InvertedLists inv = invert(list, s.num_inp);
         const at::Tensor wt = transposed_filters(in.filters);
         const EdgeFeatures<T> f{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out};
-        apply(inv.view(), corners, f, g.num_cells(), wt.data_ptr<T>(), cin, grad_features.data_ptr<T>());
+        apply(inv.view(), corners, f, cells, wt.data_ptr<T>(), cin, grad_features.data_ptr<T>());
       }
-      if (need_filters_grad) {
+      if (by_source) {
+        // The same sum: the im2col of grad_output over the inverted lists times the input features, which
+        // gives the filter gradient as [cells, Cout, Cin].
+        at::Tensor t = at::zeros({cells, s.cout, s.cin}, filters.options());
+        const EdgeFeatures<T> f{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out};
+        filter_gradient(inv.view(), corners, f, cells, in.inp_features.data_ptr<T>(), cin, t.data_ptr<T>());
+        grad_filters.copy_(t.transpose(1, 2).reshape(filters.sizes()));
+      } else if (need_filters_grad) {
         const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, cin, s.num_inp};
-        filter_gradient(list, corners, f, g.num_cells(), grad.data_ptr<T>(), cout, grad_filters.data_ptr<T>());
+        filter_gradient(list, corners, f, cells, grad.data_ptr<T>(), cout, grad_filters.data_ptr<T>());
       }
     });
   });

@@ -359,10 +359,10 @@ int64_t live_corners(const EdgeCorners<T>& corners) {
 // Dense im2col when the corners of an average row cover at least half of the cells.
 inline bool prefer_dense(int64_t live, int64_t rows, int cells) { return 2 * live >= rows * int64_t(cells); }
 
-// Transforming every source by every cell first costs sources * cells products of the filter; the im2col
-// costs one per touched (row, cell) pair. The first wins when many rows read few sources: the feature
-// gradient of a fine-from-coarse convolution, or the forward of a coarse-to-fine one.
-inline bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells) {
+// Work grouped by source costs sources * cells products of the filter; grouped by row (the im2col), one
+// per touched (row, cell) pair. Grouping by source wins when many rows read few sources: the feature
+// gradient of a fine-from-coarse convolution, the forward and filter gradient of a coarse-to-fine one.
+inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int cells) {
   return 2 * sources * int64_t(cells) < std::min(live, rows * int64_t(cells));
 }
 
@@ -415,6 +415,12 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
 
 }  // namespace detail
 
+// Whether rows that read these corners are better grouped by source (see detail::prefer_by_source).
+template <typename T>
+bool reads_few_sources(const EdgeCorners<T>& corners, int64_t rows, int64_t sources, int cells) {
+  return detail::prefer_by_source(detail::live_corners(corners), rows, sources, cells);
+}
+
 // out[r] += sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
 // filters: [cells, C, cout] row-major; out: [rows, cout].
 template <typename T, typename Index>
@@ -424,7 +430,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int C = f.channels;
   if (list.rows == 0 || C == 0 || cout == 0) return;
   const int64_t live = detail::live_corners(corners);
-  if (f.mode == FeatureMode::Source && detail::prefer_transform_first(live, list.rows, f.sources, cells))
+  if (f.mode == FeatureMode::Source && detail::prefer_by_source(live, list.rows, f.sources, cells))
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
