@@ -16,8 +16,9 @@ const char* const kUsage =
     "  it appears only once the whole conversion succeeded. --to defaults to hdf5.\n"
     "  For --to dmcf: static non-fluid particles become boundary samples with normals estimated with a\n"
     "  Gaussian of width --normal-sigma (default: half a cell of a 65-cell grid over the domain), and\n"
-    "  trajectories without boundary samples get --wall-layers (13) lattice layers at --wall-spacing\n"
-    "  (1/130) outside the bounds; --wall-layers 0 adds none.\n";
+    "  trajectories without boundary samples get --wall-layers lattice layers at --wall-spacing outside\n"
+    "  the bounds: by default 13 at 1/130 (the reference WaterRamps conversion) for GNS sources that are\n"
+    "  not periodic, none for other sources; --wall-layers 0 adds none.\n";
 
 }  // namespace
 
@@ -52,8 +53,9 @@ int cmd_convert(const Args& args) {
         return 2;
       }
       ++i;
-      if (a == "--wall-layers") options.walls.layers = int(v);
-      if (a == "--wall-spacing") options.walls.spacing = v;
+      if (a != "--normal-sigma" && !options.walls) options.walls = data::WallSampling{};
+      if (a == "--wall-layers") options.walls->layers = int(v);
+      if (a == "--wall-spacing") options.walls->spacing = v;
       if (a == "--normal-sigma") options.normal_sigma = v;
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "dmcf convert: unknown option '%s'\n%s", a.c_str(), kUsage);

@@ -4,9 +4,18 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <unordered_map>
 
 namespace dmcf::data {
+
+namespace {
+
+// Far beyond the reference data sets' boundaries (185,447 samples in canyon); a guard against a spacing that
+// does not fit the bounds' units.
+constexpr std::int64_t kMaxWallPoints = std::int64_t(1) << 24;
+
+}  // namespace
 
 void sample_walls(const std::vector<std::array<double, 2>>& bounds, const WallSampling& s, std::vector<float>& points,
                   std::vector<float>& normals) {
@@ -22,6 +31,12 @@ void sample_walls(const std::vector<std::array<double, 2>>& bounds, const WallSa
     cells[std::size_t(d)] = inner + 2 * s.layers;
     origin[std::size_t(d)] = bounds[std::size_t(d)][0] - s.layers * s.spacing;
   }
+  std::int64_t total = 1, inner = 1;
+  for (int d = 0; d < dim; ++d) total *= cells[std::size_t(d)], inner *= cells[std::size_t(d)] - 2 * s.layers;
+  if (total - inner > kMaxWallPoints)
+    throw std::runtime_error("wall sampling would create " + std::to_string(total - inner) + " points (" +
+                             std::to_string(s.layers) + " layers at spacing " + std::to_string(s.spacing) +
+                             "); choose a larger spacing or fewer layers");
   std::array<std::int64_t, 3> i{0, 0, 0};
   for (i[2] = 0; i[2] < cells[2]; ++i[2])
     for (i[1] = 0; i[1] < cells[1]; ++i[1])

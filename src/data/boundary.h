@@ -16,7 +16,8 @@ struct WallSampling {
 
 // Lattice points (cell centres at `spacing`) in `layers` layers outside every face of the box `bounds` (the
 // fluid's domain), appended to `points` [n, dim]; `normals` gets unit normals pointing into the box, along the
-// axis on which the point lies farthest outside (the first such axis on a tie).
+// axis on which the point lies farthest outside (the first such axis on a tie). Throws std::runtime_error when
+// that would be more than 2^24 points (a spacing that does not fit the bounds' units).
 void sample_walls(const std::vector<std::array<double, 2>>& bounds, const WallSampling& s, std::vector<float>& points,
                   std::vector<float>& normals);
 

@@ -237,6 +237,12 @@ DataSet open_dmcf(const fs::path& root, std::vector<Split> splits) {
   return ds;
 }
 
+bool periodic(const Metadata& md) {
+  const auto it = md.extra.find("periodic_boundary_conditions");
+  if (it == md.extra.end() || !it->is_array()) return false;
+  return std::any_of(it->begin(), it->end(), [](const nlohmann::json& v) { return v.is_boolean() && v.get<bool>(); });
+}
+
 }  // namespace
 
 DataSet open_dataset(const std::string& path) {
@@ -311,7 +317,9 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   try {
-    auto writer = make_writer(to, tmp.string(), src.metadata, options);
+    WriteOptions resolved = options;
+    if (!resolved.walls && src.format == Format::gns && !periodic(src.metadata)) resolved.walls = WallSampling{};
+    auto writer = make_writer(to, tmp.string(), src.metadata, resolved);
     for (const auto& split : src.splits) {
       auto reader = src.open(split);
       writer->begin_split(split.name);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -68,8 +69,10 @@ class DataSetWriter {
 
 // What a writer adds for formats that need more than the source has (DMCF: wall particles and normals).
 struct WriteOptions {
-  // Walls sampled from the bounds for trajectories without boundary samples (DMCF output only).
-  WallSampling walls;
+  // Walls sampled from the bounds for trajectories without boundary samples (DMCF output only). Unset:
+  // convert_dataset uses the reference sampling for GNS sources (whose walls are implicit in the bounds) unless
+  // their metadata says the box is periodic, and none for other sources.
+  std::optional<WallSampling> walls;
   // Kernel width for the normals of static non-fluid particles turned into boundary samples (DMCF output);
   // 0: half a cell of a 65-cell grid over the walls' outer extent, as the reference conversion.
   double normal_sigma = 0;

@@ -507,7 +507,8 @@ Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const Wri
     points.insert(points.end(), t.position.begin() + std::ptrdiff_t(i * dim),
                   t.position.begin() + std::ptrdiff_t((i + 1) * dim));
   }
-  const bool add_walls = t.boundary_position.empty() && options.walls.layers > 0 && md.bounds.size() == dim;
+  const bool add_walls = t.boundary_position.empty() && options.walls && options.walls->layers > 0 &&
+                         md.bounds.size() == dim;
   if (!points.empty()) {
     double sigma = options.normal_sigma;
     if (!(sigma > 0)) {
@@ -516,8 +517,9 @@ Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const Wri
       for (std::size_t d = 0; d < dim; ++d) {
         double lo = INFINITY, hi = -INFINITY;
         if (md.bounds.size() == dim) {
-          lo = md.bounds[d][0] - (add_walls ? options.walls.layers * options.walls.spacing : 0);
-          hi = md.bounds[d][1] + (add_walls ? options.walls.layers * options.walls.spacing : 0);
+          const double wall = add_walls ? options.walls->layers * options.walls->spacing : 0;
+          lo = md.bounds[d][0] - wall;
+          hi = md.bounds[d][1] + wall;
         } else {
           for (std::size_t p = d; p < points.size(); p += dim) lo = std::min(lo, double(points[p])), hi = std::max(hi, double(points[p]));
         }
@@ -531,7 +533,7 @@ Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const Wri
     out.boundary_position.insert(out.boundary_position.end(), points.begin(), points.end());
     out.boundary_normal.insert(out.boundary_normal.end(), normals.begin(), normals.end());
   }
-  if (add_walls) sample_walls(md.bounds, options.walls, out.boundary_position, out.boundary_normal);
+  if (add_walls) sample_walls(md.bounds, *options.walls, out.boundary_position, out.boundary_normal);
   return out;
 }
 

@@ -33,8 +33,9 @@ std::string encode_dmcf_frames(const Trajectory& t);
 void write_dmcf_file(const std::string& file, const Trajectory& t);
 std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files);
 // Non-fluid particles must be static; they become boundary samples with estimated normals. Trajectories
-// without boundary samples get walls sampled from the bounds; missing velocities become forward differences
-// (v_t = (x_{t+1} - x_t) / dt, the last frame repeating the one before), as in the reference conversion.
+// without boundary samples get walls sampled from the bounds when options.walls is set; missing velocities
+// become forward differences (v_t = (x_{t+1} - x_t) / dt, the last frame repeating the one before), as in the
+// reference conversion.
 std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
                                            const WriteOptions& options);
 // The trajectory as DMCF holds it (see dmcf_writer).

@@ -28,6 +28,8 @@ TEST_CASE("walls around WaterRamps' bounds: 13 layers at 1/130 fill [0, 0.1] and
   std::vector<float> none, none_n;
   sample_walls({{0, 1}, {0, 1}}, WallSampling{0, 0.1}, none, none_n);
   CHECK(none.empty());
+  CHECK_THROWS_WITH(sample_walls({{0, 5}, {0, 5}, {0, 5}}, WallSampling{}, none, none_n),
+                    Catch::Contains("wall sampling would create 34290776 points"));
 }
 
 TEST_CASE("estimated normals point out of a solid slab and vanish inside it", "[data]") {
@@ -51,7 +53,9 @@ TEST_CASE("a GNS trajectory as DMCF: fluid particles, static ones as boundary, w
   for (int f = 1; f < 3; ++f)
     for (int i : {1, 3})
       for (int d = 0; d < 2; ++d) t.position[std::size_t((f * 4 + i) * 2 + d)] = t.position[std::size_t(i * 2 + d)];
-  const Trajectory d = to_dmcf_trajectory(t, md, WriteOptions{});
+  WriteOptions walls;
+  walls.walls = WallSampling{};
+  const Trajectory d = to_dmcf_trajectory(t, md, walls);
   CHECK(d.particles == 2);
   CHECK(d.position[2] == t.position[4]);  // fluid particle 2 is DMCF particle 1
   CHECK(d.boundary_points() == 2 + 6084);
@@ -60,7 +64,7 @@ TEST_CASE("a GNS trajectory as DMCF: fluid particles, static ones as boundary, w
   CHECK(d.velocity[0] == float((double(t.position[8]) - t.position[0]) / t.dt));  // frame 0 from frames 1 - 0
   CHECK(d.velocity[8] == d.velocity[4]);                                      // the last repeats the one before
   t.position[(2 * 4 + 3) * 2] += 0.01f;
-  CHECK_THROWS_WITH(to_dmcf_trajectory(t, md, WriteOptions{}),
+  CHECK_THROWS_WITH(to_dmcf_trajectory(t, md, walls),
                     Catch::Contains("particle 3 (type 3, kinematic) moves in frame 2"));
 }
 
@@ -87,4 +91,28 @@ TEST_CASE("GNS -> DMCF -> inspect: walls and ramps become boundary samples", "[d
   CHECK(back.position[0] == t.position[0]);
   CHECK(back.position[1] == t.position[1]);
   CHECK(back.position[2] == 0.0f);
+}
+
+TEST_CASE("default walls: for GNS sources only, and not for a periodic box", "[data]") {
+  TempDir dir;
+  Metadata md = gns_metadata(2, 3);
+  auto w = make_writer(Format::gns, dir / "gns", md);
+  w->begin_split("train");
+  w->write(make_trajectory(0, 2, 3, 4, {5}));
+  w->end_split();
+  w->finish();
+  convert_dataset(open_dataset(dir / "gns"), dir / "a", Format::dmcf);
+  CHECK(summarize(open_dataset(dir / "a"), {"train", {dir / "a/train/sim_00000.msgpack.zst"}}).boundary_max == 6084);
+  // The same data as HDF5 (no walls added), then to DMCF: still none.
+  convert_dataset(open_dataset(dir / "gns"), dir / "h5", Format::hdf5);
+  convert_dataset(open_dataset(dir / "h5"), dir / "b", Format::dmcf);
+  CHECK(summarize(open_dataset(dir / "b"), {"train", {dir / "b/train/sim_00000.msgpack.zst"}}).boundary_max == 0);
+  md.extra["periodic_boundary_conditions"] = {true, true};
+  auto p = make_writer(Format::gns, dir / "periodic", md);
+  p->begin_split("train");
+  p->write(make_trajectory(0, 2, 3, 4, {5}));
+  p->end_split();
+  p->finish();
+  convert_dataset(open_dataset(dir / "periodic"), dir / "c", Format::dmcf);
+  CHECK(summarize(open_dataset(dir / "c"), {"train", {dir / "c/train/sim_00000.msgpack.zst"}}).boundary_max == 0);
 }
