@@ -19,7 +19,10 @@ solver:
   artificial_viscosity: 0.1
   wall_layers: 3
 limits:
-  max_density_error: 0.05
+  # An impact at speed U raises the density by about U / c0 for a few frames (water hammer); with c0 = 10 U_ref
+  # the recipe's fastest impacts reach 0.1, so the max limit is 0.15 and the mean over the fluid catches drift.
+  max_density_error: 0.15
+  max_mean_density_error: 0.02
   max_mach: 0.3
   energy_rise: 0.05
   max_attempts: 20

@@ -154,8 +154,10 @@ void read_solver(const Reader& r, const YAML::Node& n, SolverParams& s) {
 }
 
 void read_limits(const Reader& r, const YAML::Node& n, Limits& l) {
-  r.keys(n, "limits", {"max_density_error", "max_mach", "energy_rise", "max_attempts"});
+  r.keys(n, "limits", {"max_density_error", "max_mean_density_error", "max_mach", "energy_rise", "max_attempts"});
   if (n["max_density_error"]) l.max_density_error = r.positive(n["max_density_error"], "limits.max_density_error");
+  if (n["max_mean_density_error"])
+    l.max_mean_density_error = r.positive(n["max_mean_density_error"], "limits.max_mean_density_error");
   if (n["max_mach"]) l.max_mach = r.positive(n["max_mach"], "limits.max_mach");
   if (n["energy_rise"]) l.energy_rise = r.positive(n["energy_rise"], "limits.energy_rise");
   if (n["max_attempts"]) l.max_attempts = int(r.integer(n["max_attempts"], "limits.max_attempts", 1));

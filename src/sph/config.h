@@ -16,7 +16,8 @@ namespace dmcf::sph {
 
 // When a simulated scene is discarded and re-seeded (sph.md 2: expect failures).
 struct Limits {
-  double max_density_error = 0.05;  // max |rho/rho0 - 1|
+  double max_density_error = 0.05;  // max |rho/rho0 - 1| (an impact at speed U briefly reaches about U / c0)
+  double max_mean_density_error = 0.02;  // mean |rho/rho0 - 1| over the fluid
   double max_mach = 0.3;            // max speed / c0
   double energy_rise = 0.05;        // rise of total energy above its minimum, relative to the scene's scale
   int max_attempts = 20;            // seeds tried per scene before giving up

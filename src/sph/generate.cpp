@@ -53,6 +53,8 @@ std::string check_frame(const Diagnostics& d, const GeneratorConfig& c, double e
   if (d.step_limit) return "CFL or force limit still violated at " + std::to_string(d.substeps) + " substeps per frame";
   if (d.max_density_error > l.max_density_error)
     return fmt("density error %.4g above the limit %.4g", d.max_density_error, l.max_density_error);
+  if (d.mean_density_error > l.max_mean_density_error)
+    return fmt("mean density error %.4g above the limit %.4g", d.mean_density_error, l.max_mean_density_error);
   if (d.max_speed > l.max_mach * c.solver.c0)
     return fmt("speed %.4g m/s above max_mach x c0 = %.4g m/s", d.max_speed, l.max_mach * c.solver.c0);
   if (d.in_solid) return std::to_string(d.in_solid) + " fluid particles inside solids";

@@ -33,36 +33,4 @@ Kernel::Kernel(KernelType type, int dim, double h) : type_(type), dim_(dim), h_(
   }
 }
 
-double Kernel::w(double r) const {
-  const double q = r * inv_h_;
-  if (type_ == KernelType::quintic) {
-    if (q >= 3) return 0;
-    const double a = 3 - q, b = 2 - q, c = 1 - q;
-    double v = a * a * a * a * a;
-    if (q < 2) v -= 6 * b * b * b * b * b;
-    if (q < 1) v += 15 * c * c * c * c * c;
-    return sigma_ * v;
-  }
-  if (q >= 2) return 0;
-  const double t = 1 - 0.5 * q;
-  if (dim_ == 1) return sigma_ * t * t * t * (1.5 * q + 1);
-  return sigma_ * t * t * t * t * (2 * q + 1);
-}
-
-double Kernel::dw(double r) const {
-  const double q = r * inv_h_;
-  if (type_ == KernelType::quintic) {
-    if (q >= 3) return 0;
-    const double a = 3 - q, b = 2 - q, c = 1 - q;
-    double v = -5 * a * a * a * a;
-    if (q < 2) v += 30 * b * b * b * b;
-    if (q < 1) v -= 75 * c * c * c * c;
-    return sigma_ * v * inv_h_;
-  }
-  if (q >= 2) return 0;
-  const double t = 1 - 0.5 * q;
-  if (dim_ == 1) return -3 * sigma_ * q * t * t * inv_h_;
-  return -5 * sigma_ * q * t * t * t * inv_h_;
-}
-
 }  // namespace dmcf::sph

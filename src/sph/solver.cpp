@@ -3,14 +3,19 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <utility>
 #include <stdexcept>
 
 namespace dmcf::sph {
 
 double tait_pressure(double rho, const SolverParams& p) {
-  const double p0 = p.rho0 * p.c0 * p.c0 / p.gamma;
-  return p0 * (std::pow(rho / p.rho0, p.gamma) - 1);
+  const double p0 = p.rho0 * p.c0 * p.c0 / p.gamma, r = rho / p.rho0;
+  // The common exponents without pow(), which costs as much as a particle's pair terms.
+  const double r2 = r * r;
+  const double rg = p.gamma == 7 ? r2 * r2 * r2 * r : p.gamma == 1 ? r : std::pow(r, p.gamma);
+  return p0 * (rg - 1);
 }
 
 double tait_density(double pressure, const SolverParams& p) {
@@ -74,10 +79,12 @@ class Core final : public Simulation::Core {
     init_grid();
     dt_limit_ = step_limit();
     substeps_ = prm.substeps;
-    build_grid();
-    reorder();
-    build_grid();
-    accelerations();
+    // Lists for about 1.5 times the neighbours of a particle in the lattice; they grow when needed.
+    cap_ = std::size_t(1.5 * std::pow(2 * kernel_.support() / prm.dx, D)) + 8;
+    sort_walls();
+    sort_fluid();
+    neighbour_lists(kernel_.support() * kernel_.support());
+    accelerations(0);
   }
 
   int dim() const override { return D; }
@@ -102,7 +109,6 @@ class Core final : public Simulation::Core {
       }
       substeps_ *= 2;
     }
-    reorder();
     return true;
   }
 
@@ -128,7 +134,7 @@ class Core final : public Simulation::Core {
       err_sum += err;
       d.max_speed = std::max(d.max_speed, std::sqrt(v2));
       energy += mass_ * (0.5 * v2 - gx + elastic_energy(rho_[i], prm_));
-      if (solids_.depth(x) > 0.5 * prm_.dx) ++d.in_solid;
+      if (solids_.depth(x) > prm_.dx) ++d.in_solid;
       if (solids_.outside(x)) ++d.outside;
     }
     d.mean_density_error = nf_ ? err_sum / double(nf_) : 0;
@@ -218,24 +224,11 @@ class Core final : public Simulation::Core {
         x_[i * D + k] += dt * v_[i * D + k];
       }
     t_ += dt;
-    build_grid();
-    const double support2 = kernel_.support() * kernel_.support();
+    sort_fluid();
+    neighbour_lists(kernel_.support() * kernel_.support());
 #pragma omp parallel for schedule(static) if (parallel_)
-    for (long i = 0; i < nf; ++i) drho_[i] = density_rate(std::size_t(i), support2);
-#pragma omp parallel for schedule(static) if (parallel_)
-    for (long i = 0; i < nf; ++i) rho_[i] += dt * drho_[i];
-    accelerations();
-    double vmax2 = 0, amax2 = 0;
-#pragma omp parallel for schedule(static) if (parallel_) reduction(max : vmax2, amax2)
-    for (long i = 0; i < nf; ++i) {
-      double v2 = 0, a2 = 0;
-      for (int k = 0; k < D; ++k) {
-        v2 += v_[i * D + k] * v_[i * D + k];
-        a2 += a_[i * D + k] * a_[i * D + k];
-      }
-      vmax2 = std::max(vmax2, v2);
-      amax2 = std::max(amax2, a2);
-    }
+    for (long i = 0; i < nf; ++i) drho_[i] = density_rate(std::size_t(i));
+    const auto [vmax2, amax2] = accelerations(dt);
     const double h = kernel_.h();
     // Written so that NaN fails too.
     return dt <= 0.25 * h / (prm_.c0 + std::sqrt(vmax2)) && dt <= 0.25 * std::sqrt(h / std::sqrt(amax2));
@@ -250,7 +243,9 @@ class Core final : public Simulation::Core {
     return g;
   }
 
-  // ---- neighbour grid: cells of the kernel support over the walls' extent, rebuilt by counting sort.
+  // ---- neighbour grid: cells of the kernel support over the walls' extent. The fluid is put into cell order
+  // by a counting sort every substep, so that a cell's particles are contiguous and neighbours are close in
+  // memory; the static walls are sorted once.
   void init_grid() {
     cell_ = kernel_.support();
     ncells_ = 1;
@@ -261,9 +256,6 @@ class Core final : public Simulation::Core {
       stride_[k] = ncells_;
       ncells_ *= dims_[k];
     }
-    cell_start_.assign(std::size_t(ncells_) + 1, 0);
-    cell_of_.resize(n_);
-    sorted_.resize(n_);
   }
 
   long cell_coord(double x, int k) const {
@@ -272,22 +264,50 @@ class Core final : public Simulation::Core {
     return c < 0 ? 0 : c >= double(dims_[k]) ? dims_[k] - 1 : long(c);
   }
 
-  void build_grid() {
-    std::fill(cell_start_.begin(), cell_start_.end(), 0);
-    for (std::size_t i = 0; i < n_; ++i) {
+  // Counting sort of particles [first, first + count) by cell (histogram, prefix sum, scatter): `start` gets
+  // the cell offsets relative to `first`, perm_ the old index of each new slot.
+  void sort_cells(std::size_t first, std::size_t count, std::vector<long>& start) {
+    start.assign(std::size_t(ncells_) + 1, 0);
+    cell_of_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
       long c = 0;
-      for (int k = 0; k < D; ++k) c += cell_coord(x_[i * D + k], k) * stride_[k];
+      for (int k = 0; k < D; ++k) c += cell_coord(x_[(first + i) * D + k], k) * stride_[k];
       cell_of_[i] = c;
-      ++cell_start_[std::size_t(c) + 1];
+      ++start[std::size_t(c) + 1];
     }
-    for (long c = 0; c < ncells_; ++c) cell_start_[std::size_t(c) + 1] += cell_start_[std::size_t(c)];
-    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n_; ++i) sorted_[std::size_t(fill_[std::size_t(cell_of_[i])]++)] = i;
+    for (long c = 0; c < ncells_; ++c) start[std::size_t(c) + 1] += start[std::size_t(c)];
+    fill_.assign(start.begin(), start.end() - 1);
+    perm_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) perm_[std::size_t(fill_[std::size_t(cell_of_[i])]++)] = i;
   }
 
-  // Calls f(j) for every particle j in the cells around particle i (i itself included), in grid order.
+  // Applies perm_ to w values per particle of `a` from particle `first` on.
+  template <class T>
+  void permute(std::vector<T>& a, std::size_t first, std::size_t w) {
+    std::vector<T> b(perm_.size() * w);
+    for (std::size_t i = 0; i < perm_.size(); ++i)
+      for (std::size_t k = 0; k < w; ++k) b[i * w + k] = a[(first + perm_[i]) * w + k];
+    std::copy(b.begin(), b.end(), a.begin() + long(first * w));
+  }
+
+  void sort_walls() {
+    sort_cells(nf_, nw_, wall_start_);
+    permute(x_, nf_, D);
+  }
+
+  void sort_fluid() {
+    sort_cells(0, nf_, fluid_start_);
+    permute(x_, 0, D);
+    permute(v_, 0, D);
+    permute(rho_, 0, 1);
+    permute(a_, 0, D);
+    permute(id_, 0, 1);
+  }
+
+  // Calls f(j) for every particle j in the cells around particle i (i itself included), fluid then walls per
+  // row of cells, in a fixed order.
   template <class F>
-  void for_candidates(std::size_t i, F&& f) const {
+  void for_candidates(std::size_t i, bool walls, F&& f) const {
     long c[3] = {0, 0, 0};
     for (int k = 0; k < D; ++k) c[k] = cell_coord(x_[i * D + k], k);
     const long x0 = std::max(0L, c[0] - 1), x1 = std::min(dims_[0] - 1, c[0] + 1);
@@ -306,65 +326,93 @@ class Core final : public Simulation::Core {
         base += cz * stride_[2];
       }
       if (!inside) continue;
-      const long b = cell_start_[std::size_t(base + x0)], e = cell_start_[std::size_t(base + x1 + 1)];
-      for (long s = b; s < e; ++s) f(sorted_[std::size_t(s)]);
+      const std::size_t lo = std::size_t(base + x0), hi = std::size_t(base + x1 + 1);
+      for (long s = fluid_start_[lo]; s < fluid_start_[hi]; ++s) f(std::size_t(s));
+      if (walls)
+        for (long s = wall_start_[lo]; s < wall_start_[hi]; ++s) f(nf_ + std::size_t(s));
     }
   }
 
-  // Fluid arrays into the order of the last grid, so that neighbours are close in memory (the grid is stale
-  // afterwards; every use rebuilds it first).
-  void reorder() {
-    std::vector<std::size_t> perm;
-    perm.reserve(nf_);
-    for (std::size_t s = 0; s < n_; ++s)
-      if (sorted_[s] < nf_) perm.push_back(sorted_[s]);
-    const auto permute = [&](std::vector<double>& a, std::size_t w) {
-      std::vector<double> b(a.size());
-      for (std::size_t i = 0; i < nf_; ++i)
-        for (std::size_t k = 0; k < w; ++k) b[i * w + k] = a[perm[i] * w + k];
-      std::copy(b.begin(), b.begin() + long(nf_ * w), a.begin());
-    };
-    permute(x_, D);
-    permute(v_, D);
-    permute(rho_, 1);
-    permute(a_, D);
-    std::vector<std::size_t> id(nf_);
-    for (std::size_t i = 0; i < nf_; ++i) id[i] = id_[perm[i]];
-    id_ = std::move(id);
-  }
-
   // ---- rates on the current grid: pressure, wall extrapolation, then momentum for every fluid particle.
-  void accelerations() {
+  // The density first advances by dt with the continuity rates; returns the max |v|^2 and |a|^2.
+  std::pair<double, double> accelerations(double dt) {
     const long nf = long(nf_), n = long(n_);
 #pragma omp parallel for schedule(static) if (parallel_)
-    for (long i = 0; i < nf; ++i) p_[i] = tait_pressure(rho_[i], prm_);
+    for (long i = 0; i < nf; ++i) {
+      rho_[i] += dt * drho_[i];
+      p_[i] = tait_pressure(rho_[i], prm_);
+    }
     const std::array<double, D> g = gravity_now();
     const double support2 = kernel_.support() * kernel_.support();
 #pragma omp parallel for schedule(static) if (parallel_)
     for (long w = nf; w < n; ++w) wall_state(std::size_t(w), g, support2);
+    double vmax2 = 0, amax2 = 0;
+#pragma omp parallel for schedule(static) if (parallel_) reduction(max : vmax2, amax2)
+    for (long i = 0; i < nf; ++i) {
+      momentum_rate(std::size_t(i), g);
+      double v2 = 0, a2 = 0;
+      for (int k = 0; k < D; ++k) {
+        v2 += v_[i * D + k] * v_[i * D + k];
+        a2 += a_[i * D + k] * a_[i * D + k];
+      }
+      vmax2 = std::max(vmax2, v2);
+      amax2 = std::max(amax2, a2);
+    }
+    return {vmax2, amax2};
+  }
+
+  // The neighbour lists of one substep: for every fluid particle its fluid and wall neighbours j within the
+  // support and fw = (dW/dr)/r (grad_i W_ij = fw r_ij), in grid order, for the continuity and momentum passes.
+  void neighbour_lists(double support2) {
+    for (;;) {
+      nb_j_.resize(nf_ * cap_);
+      nb_fw_.resize(nf_ * cap_);
+      nb_count_.resize(nf_);
+      const long nf = long(nf_);
 #pragma omp parallel for schedule(static) if (parallel_)
-    for (long i = 0; i < nf; ++i) momentum_rate(std::size_t(i), g, support2);
+      for (long i = 0; i < nf; ++i) list_neighbours(std::size_t(i), support2);
+      // A list that outgrew its capacity was only counted: grow to the largest and redo.
+      std::size_t most = 0;
+      for (std::size_t i = 0; i < nf_; ++i) most = std::max(most, nb_count_[i]);
+      if (most <= cap_) return;
+      cap_ = most + most / 4;
+    }
+  }
+
+  void list_neighbours(std::size_t i, double support2) {
+    const double* xi = &x_[i * D];
+    std::uint32_t* js = &nb_j_[i * cap_];
+    double* fws = &nb_fw_[i * cap_];
+    std::size_t count = 0;
+    for_candidates(i, true, [&](std::size_t j) {
+      double r2 = 0;
+      for (int k = 0; k < D; ++k) {
+        const double r = xi[k] - x_[j * D + k];
+        r2 += r * r;
+      }
+      if (r2 >= support2 || r2 == 0) return;
+      if (count < cap_) {
+        const double rr = std::sqrt(r2);
+        js[count] = std::uint32_t(j);
+        fws[count] = kernel_.dw(rr) / rr;
+      }
+      ++count;
+    });
+    nb_count_[i] = count;
   }
 
   // Continuity: d rho_i / dt = rho_i sum_j V_j (v_i - v_j) . grad_i W_ij, walls with their own velocity (0)
   // and the volume of their last extrapolated density.
-  double density_rate(std::size_t i, double support2) const {
+  double density_rate(std::size_t i) const {
     const double* xi = &x_[i * D];
     const double* vi = &v_[i * D];
     double div = 0;
-    for_candidates(i, [&](std::size_t j) {
-      double r[D], r2 = 0;
-      for (int k = 0; k < D; ++k) {
-        r[k] = xi[k] - x_[j * D + k];
-        r2 += r[k] * r[k];
-      }
-      if (r2 >= support2 || r2 == 0) return;
-      const double rr = std::sqrt(r2);
-      const double fw = kernel_.dw(rr) / rr;
+    for (std::size_t n = 0; n < nb_count_[i]; ++n) {
+      const std::size_t j = nb_j_[i * cap_ + n];
       double vg = 0;
-      for (int k = 0; k < D; ++k) vg += (j >= nf_ ? vi[k] : vi[k] - v_[j * D + k]) * r[k];
-      div += mass_ / rho_[j] * fw * vg;
-    });
+      for (int k = 0; k < D; ++k) vg += (j >= nf_ ? vi[k] : vi[k] - v_[j * D + k]) * (xi[k] - x_[j * D + k]);
+      div += mass_ / rho_[j] * nb_fw_[i * cap_ + n] * vg;
+    }
     return rho_[i] * div;
   }
 
@@ -374,8 +422,7 @@ class Core final : public Simulation::Core {
   void wall_state(std::size_t w, const std::array<double, D>& g, double support2) {
     double sw = 0, sp = 0, sv[D] = {}, sr[D] = {};
     const double* xw = &x_[w * D];
-    for_candidates(w, [&](std::size_t f) {
-      if (f >= nf_) return;
+    for_candidates(w, false, [&](std::size_t f) {
       double r[D], r2 = 0;
       for (int k = 0; k < D; ++k) {
         r[k] = xw[k] - x_[f * D + k];
@@ -405,7 +452,7 @@ class Core final : public Simulation::Core {
 
   // Momentum (Adami 2012): pressure and viscous pair terms weighted by V_i^2 + V_j^2, plus artificial viscosity,
   // each pair term the exact negation of its (j, i) counterpart.
-  void momentum_rate(std::size_t i, const std::array<double, D>& g, double support2) {
+  void momentum_rate(std::size_t i, const std::array<double, D>& g) {
     const double* xi = &x_[i * D];
     const double* vi = &v_[i * D];
     const double rhoi = rho_[i], pi = p_[i], Vi = mass_ / rhoi;
@@ -413,17 +460,14 @@ class Core final : public Simulation::Core {
     const double eta = prm_.nu * prm_.rho0;
     const double av = mass_ * mass_ * prm_.alpha * h * prm_.c0;
     double force[D] = {};
-    for_candidates(i, [&](std::size_t j) {
-      if (j == i) return;
+    for (std::size_t n = 0; n < nb_count_[i]; ++n) {
+      const std::size_t j = nb_j_[i * cap_ + n];
+      const double fw = nb_fw_[i * cap_ + n];
       double r[D], r2 = 0;
       for (int k = 0; k < D; ++k) {
         r[k] = xi[k] - x_[j * D + k];
         r2 += r[k] * r[k];
       }
-      if (r2 >= support2 || r2 == 0) return;
-      const double rr = std::sqrt(r2);
-      const double dw = kernel_.dw(rr);
-      const double fw = dw / rr;  // grad_i W_ij = fw * r_ij
       const double rhoj = rho_[j], pj = p_[j], Vj = mass_ / rhoj;
       // For a wall, v_j is its ghost velocity.
       double vij[D], vr = 0;
@@ -437,7 +481,7 @@ class Core final : public Simulation::Core {
       const double visc = vv * eta * fw;
       const double art = vr < 0 ? av * vr / (0.5 * (rhoi + rhoj) * (r2 + 0.01 * h * h)) * fw : 0.0;
       for (int k = 0; k < D; ++k) force[k] += (press + art) * r[k] + visc * vij[k];
-    });
+    }
     for (int k = 0; k < D; ++k) a_[i * D + k] = force[k] / mass_ + g[k];
   }
 
@@ -461,8 +505,13 @@ class Core final : public Simulation::Core {
   std::array<double, D> lo_{};
   std::array<long, D> dims_{}, stride_{};
   long ncells_ = 0;
-  std::vector<long> cell_start_, fill_, cell_of_;
-  std::vector<std::size_t> sorted_;
+  std::vector<long> fluid_start_, wall_start_, fill_, cell_of_;  // cell offsets into the fluid and the walls
+  std::vector<std::size_t> perm_;
+  // neighbour lists, cap_ entries per fluid particle
+  std::size_t cap_ = 0;
+  std::vector<std::uint32_t> nb_j_;
+  std::vector<double> nb_fw_;
+  std::vector<std::size_t> nb_count_;
 };
 
 }  // namespace

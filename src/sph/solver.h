@@ -38,7 +38,8 @@ struct Diagnostics {
   double max_speed = 0;
   double cfl_speed = 0;           // the largest speed the current substep satisfies the CFL limit for
   bool finite = true;             // no NaN or infinity in positions, velocities, densities
-  long in_solid = 0;              // fluid particles more than dx/2 inside a solid
+  long in_solid = 0;              // fluid particles deeper than one spacing inside a solid (past the first
+                                  // wall layer; the lattice walls of a rotated box are staircases of dx)
   long outside = 0;               // fluid particles beyond the walls (outside the domain without walls)
   double energy = 0;              // kinetic + potential (full gravity) + elastic energy of the fluid
   int substeps = 0;               // substeps per frame now

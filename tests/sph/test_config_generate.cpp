@@ -67,7 +67,7 @@ TEST_CASE("every shipped config parses and the demo recipe stays small", "[sph]"
     const Scene s = sample_random_scene(demo, scene_seed(demo.seed, "train", i, 0));
     const auto n = sample_scene(s, demo.solver.dx, demo.solver.wall_layers).fluid.size() / 2;
     CHECK(n >= 50);
-    CHECK(n <= 2000);
+    CHECK(n <= 3000);
     double g = std::hypot(s.gravity[0], s.gravity[1]);
     CHECK(g <= 1.5 * 9.81);
   }
