@@ -47,7 +47,7 @@ TEST_CASE("the real canyon.msgpack.zst: 13 frames, 1280 fluid and 185,447 bounda
   CHECK(s.boundary_max == 185447);
 }
 
-TEST_CASE("DMCF frames split into trajectories where frame_id restarts; dtypes convert", "[data]") {
+TEST_CASE("DMCF frames split into trajectories where frame_id restarts", "[data]") {
   msgpack::sbuffer buf;
   msgpack::packer<msgpack::sbuffer> p(buf);
   const std::int64_t ids[] = {0, 1, 2, 0, 1};
