@@ -203,3 +203,28 @@ TEST_CASE("a failed conversion leaves no output, and a non-empty destination is 
   CHECK_THROWS_WITH(convert_dataset(open_dataset(dir / "src"), dir / "full", Format::hdf5),
                     Contains("exists and is not an empty directory"));
 }
+
+TEST_CASE("an HDF5 group whose particle_type disagrees with position in N is refused", "[data]") {
+  TempDir dir;
+  Metadata md;
+  md.dim = 2;
+  auto w = make_writer(Format::hdf5, dir.str(), md);
+  w->begin_split("test");
+  w->write(make_trajectory(0, 2, 3, 4, {0}));
+  w->end_split();
+  w->finish();
+  const std::string file = dir / "test.h5";
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  REQUIRE(H5Ldelete(f, "00000/particle_type", H5P_DEFAULT) >= 0);
+  const hsize_t n = 5;
+  const std::int64_t types[5] = {0, 0, 0, 0, 0};
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t d = H5Dcreate2(f, "00000/particle_type", H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, types) >= 0);
+  H5Dclose(d);
+  H5Sclose(space);
+  H5Fclose(f);
+  CHECK_THROWS_WITH(read_all(dir.str()), Contains(file + ": group '00000' (trajectory 0): particle counts disagree: "
+                                                         "position [3, 4, 2], particle_type [5]"));
+}

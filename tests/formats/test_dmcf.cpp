@@ -135,3 +135,31 @@ TEST_CASE("DMCF -> HDF5 -> DMCF preserves every bit of canyon", "[data]") {
   CHECK(t.viscosity == o.viscosity);
   CHECK_FALSE(r->next(t));
 }
+
+TEST_CASE("DMCF arrays in <f8, <i4 and <i8, and numpy scalars, convert to the model's types", "[data]") {
+  msgpack::sbuffer buf;
+  msgpack::packer<msgpack::sbuffer> p(buf);
+  const auto raw_array = [&](const std::string& dtype, const std::string& bytes, std::vector<std::uint64_t> shape) {
+    p.pack_map(shape.empty() ? 3 : 4);
+    p.pack_bin(2), p.pack_bin_body("nd", 2), shape.empty() ? p.pack_false() : p.pack_true();
+    p.pack_bin(4), p.pack_bin_body("type", 4), p.pack(dtype);
+    if (!shape.empty()) p.pack_bin(5), p.pack_bin_body("shape", 5), p.pack(shape);
+    p.pack_bin(4), p.pack_bin_body("data", 4);
+    p.pack_bin(std::uint32_t(bytes.size())), p.pack_bin_body(bytes.data(), std::uint32_t(bytes.size()));
+  };
+  const double pos[6] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  const std::int32_t m[2] = {2, 3};
+  const std::int64_t id = 0;
+  p.pack_array(1);
+  p.pack_map(3);
+  p.pack(std::string("pos"));
+  raw_array("<f8", std::string(reinterpret_cast<const char*>(pos), sizeof pos), {2, 3});
+  p.pack(std::string("m"));
+  raw_array("<i4", std::string(reinterpret_cast<const char*>(m), sizeof m), {2});
+  p.pack(std::string("frame_id"));
+  raw_array("<i8", std::string(reinterpret_cast<const char*>(&id), 8), {});
+  const auto trajs = decode_dmcf_frames(std::string_view(buf.data(), buf.size()));
+  REQUIRE(trajs.size() == 1);
+  CHECK(trajs[0].position == std::vector<float>{0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f});
+  CHECK(trajs[0].mass == std::vector<float>{2.0f, 3.0f});
+}
