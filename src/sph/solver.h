@@ -1,6 +1,6 @@
 // A weakly compressible SPH solver with the generalized wall boundary condition of Adami, Hu & Adams (2012),
 // sph.md 1: Tait EOS, continuity equation, Adami pressure and viscosity terms, artificial viscosity, wall
-// particles with extrapolated pressure and ghost velocities, kick-drift-kick time stepping in float64.
+// particles with extrapolated pressure and ghost velocities, symplectic Euler time stepping in float64.
 // Dimension-generic (1D, 2D, 3D). Pair terms are evaluated as exact negations, each particle gathers its own
 // sums in a fixed neighbour order, so results are bit-identical for any thread count and momentum is conserved
 // to rounding.
