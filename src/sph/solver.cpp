@@ -243,11 +243,12 @@ class Core final : public Simulation::Core {
     return g;
   }
 
-  // ---- neighbour grid: cells of the kernel support over the walls' extent. The fluid is put into cell order
+  // ---- neighbour grid: cells of half the kernel support over the walls' extent (5^d cells around a particle
+  // cover its support with 30% fewer candidates in 2D than 3^d cells of the full support). The fluid is put into cell order
   // by a counting sort every substep, so that a cell's particles are contiguous and neighbours are close in
   // memory; the static walls are sorted once.
   void init_grid() {
-    cell_ = kernel_.support();
+    cell_ = 0.5 * kernel_.support();
     ncells_ = 1;
     for (int k = 0; k < D; ++k) {
       const double margin = (prm_.wall_layers + 1) * prm_.dx;
@@ -310,18 +311,18 @@ class Core final : public Simulation::Core {
   void for_candidates(std::size_t i, bool walls, F&& f) const {
     long c[3] = {0, 0, 0};
     for (int k = 0; k < D; ++k) c[k] = cell_coord(x_[i * D + k], k);
-    const long x0 = std::max(0L, c[0] - 1), x1 = std::min(dims_[0] - 1, c[0] + 1);
-    const int rows = D == 1 ? 1 : D == 2 ? 3 : 9;
+    const long x0 = std::max(0L, c[0] - 2), x1 = std::min(dims_[0] - 1, c[0] + 2);
+    const int rows = D == 1 ? 1 : D == 2 ? 5 : 25;
     for (int r = 0; r < rows; ++r) {
       long base = 0;
       bool inside = true;
       if (D >= 2) {
-        const long cy = c[1] + r % 3 - 1;
+        const long cy = c[1] + r % 5 - 2;
         inside = cy >= 0 && cy < dims_[1];
         base += cy * stride_[1];
       }
       if (D == 3) {
-        const long cz = c[2] + r / 3 - 1;
+        const long cz = c[2] + r / 5 - 2;
         inside = inside && cz >= 0 && cz < dims_[2];
         base += cz * stride_[2];
       }
