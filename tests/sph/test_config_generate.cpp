@@ -147,3 +147,30 @@ TEST_CASE("failed scenes are discarded, logged and re-seeded, with no partial ou
   for (const auto& e : fs::directory_iterator(out.parent_path()))
     CHECK(e.path().filename().string().rfind(out.filename().string() + ".partial", 0) != 0);
 }
+
+TEST_CASE("each diagnostic limit fails a frame with its reason", "[sph]") {
+  const GeneratorConfig c = test::config_from(kTiny);  // default limits, c0 = 30
+  Diagnostics ok;
+  ok.max_density_error = 0.01;
+  ok.mean_density_error = 0.001;
+  ok.max_speed = 1;
+  ok.energy = 10;
+  CHECK(check_frame(ok, c, 10, 100, true).empty());
+  const auto fails = [&](auto change, const char* why) {
+    Diagnostics d = ok;
+    change(d);
+    CHECK_THAT(check_frame(d, c, 10, 100, true), Catch::Contains(why));
+  };
+  fails([](Diagnostics& d) { d.finite = false; }, "NaN");
+  fails([](Diagnostics& d) { d.step_limit = true; }, "CFL or force limit");
+  fails([](Diagnostics& d) { d.max_density_error = 0.06; }, "density error 0.06 above the limit 0.05");
+  fails([](Diagnostics& d) { d.mean_density_error = 0.03; }, "mean density error");
+  fails([](Diagnostics& d) { d.max_speed = 10; }, "above max_mach");
+  fails([](Diagnostics& d) { d.in_solid = 2; }, "2 fluid particles inside solids");
+  fails([](Diagnostics& d) { d.outside = 1; }, "outside the box");
+  fails([](Diagnostics& d) { d.energy = 16; }, "total energy rose");
+  // During the gravity ramp the energy is not checked.
+  Diagnostics ramp = ok;
+  ramp.energy = 16;
+  CHECK(check_frame(ramp, c, 10, 100, false).empty());
+}
