@@ -71,6 +71,7 @@ class Core final : public Simulation::Core {
     v_.resize(n_ * D, 0.0);
     rho_.assign(n_, prm.rho0);
     p_.assign(n_, 0.0);
+    vol_.assign(n_, mass_ / prm.rho0);
     a_.assign(nf_ * D, 0.0);
     drho_.assign(nf_, 0.0);
     id_.resize(nf_);
@@ -165,21 +166,23 @@ class Core final : public Simulation::Core {
   }
 
  private:
+  // What a frame restarts from when it is redone with more substeps (the walls' extrapolated state included:
+  // the first continuity pass reads it).
   struct State {
-    std::vector<double> x, v, rho, a;
+    std::vector<double> x, v, rho, vol, a;
     std::vector<std::size_t> id;
     double t;
   };
 
   State save() const {
-    return {std::vector<double>(x_.begin(), x_.begin() + nf_ * D), std::vector<double>(v_.begin(), v_.begin() + nf_ * D),
-            std::vector<double>(rho_.begin(), rho_.begin() + nf_), a_, id_, t_};
+    return {std::vector<double>(x_.begin(), x_.begin() + long(nf_ * D)), v_, rho_, vol_, a_, id_, t_};
   }
 
   void restore(const State& s) {
     std::copy(s.x.begin(), s.x.end(), x_.begin());
-    std::copy(s.v.begin(), s.v.end(), v_.begin());
-    std::copy(s.rho.begin(), s.rho.end(), rho_.begin());
+    v_ = s.v;
+    rho_ = s.rho;
+    vol_ = s.vol;
     a_ = s.a;
     id_ = s.id;
     t_ = s.t;
@@ -301,6 +304,7 @@ class Core final : public Simulation::Core {
     permute(x_, 0, D);
     permute(v_, 0, D);
     permute(rho_, 0, 1);
+    permute(vol_, 0, 1);
     permute(a_, 0, D);
     permute(id_, 0, 1);
   }
@@ -342,6 +346,7 @@ class Core final : public Simulation::Core {
     for (long i = 0; i < nf; ++i) {
       rho_[i] += dt * drho_[i];
       p_[i] = tait_pressure(rho_[i], prm_);
+      vol_[i] = mass_ / rho_[i];
     }
     const std::array<double, D> g = gravity_now();
     const double support2 = kernel_.support() * kernel_.support();
@@ -412,7 +417,7 @@ class Core final : public Simulation::Core {
       const std::size_t j = nb_j_[i * cap_ + n];
       double vg = 0;
       for (int k = 0; k < D; ++k) vg += (j >= nf_ ? vi[k] : vi[k] - v_[j * D + k]) * (xi[k] - x_[j * D + k]);
-      div += mass_ / rho_[j] * nb_fw_[i * cap_ + n] * vg;
+      div += vol_[j] * nb_fw_[i * cap_ + n] * vg;
     }
     return rho_[i] * div;
   }
@@ -441,6 +446,7 @@ class Core final : public Simulation::Core {
     if (sw <= 0) {
       p_[w] = 0;
       rho_[w] = prm_.rho0;
+      vol_[w] = mass_ / prm_.rho0;
       for (int k = 0; k < D; ++k) v_[w * D + k] = 0;
       return;
     }
@@ -448,6 +454,7 @@ class Core final : public Simulation::Core {
     for (int k = 0; k < D; ++k) gr += g[k] * sr[k];
     p_[w] = (sp + gr) / sw;
     rho_[w] = tait_density(p_[w], prm_);
+    vol_[w] = mass_ / rho_[w];
     for (int k = 0; k < D; ++k) v_[w * D + k] = -sv[k] / sw;
   }
 
@@ -456,7 +463,7 @@ class Core final : public Simulation::Core {
   void momentum_rate(std::size_t i, const std::array<double, D>& g) {
     const double* xi = &x_[i * D];
     const double* vi = &v_[i * D];
-    const double rhoi = rho_[i], pi = p_[i], Vi = mass_ / rhoi;
+    const double rhoi = rho_[i], pi = p_[i], Vi = vol_[i];
     const double h = kernel_.h();
     const double eta = prm_.nu * prm_.rho0;
     const double av = mass_ * mass_ * prm_.alpha * h * prm_.c0;
@@ -469,7 +476,7 @@ class Core final : public Simulation::Core {
         r[k] = xi[k] - x_[j * D + k];
         r2 += r[k] * r[k];
       }
-      const double rhoj = rho_[j], pj = p_[j], Vj = mass_ / rhoj;
+      const double rhoj = rho_[j], pj = p_[j], Vj = vol_[j];
       // For a wall, v_j is its ghost velocity.
       double vij[D], vr = 0;
       for (int k = 0; k < D; ++k) {
@@ -493,7 +500,7 @@ class Core final : public Simulation::Core {
   ParticleSetup setup_;
   std::size_t nf_ = 0, nw_ = 0, n_ = 0;
   double mass_ = 0;
-  std::vector<double> x_, v_, rho_, p_;  // fluid first, then walls (their ghost velocity, extrapolated state)
+  std::vector<double> x_, v_, rho_, p_, vol_;  // fluid first, then walls (ghost velocity, extrapolated state)
   std::vector<double> a_, drho_;         // fluid only
   std::vector<std::size_t> id_;                   // initial index of the fluid particle in each slot
   std::array<double, D> g_full_{};
