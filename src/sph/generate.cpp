@@ -72,6 +72,7 @@ SceneOutcome run_scene(const Scene& scene, const GeneratorConfig& c, std::int64_
   const std::size_t n = sim.fluid_count(), dim = std::size_t(c.dim), T = std::size_t(c.frames);
   if (!n) {
     res.reason = "no fluid particles";
+    res.failed_frame = 0;
     return res;
   }
   const ParticleSetup& setup = sim.setup();
