@@ -6,12 +6,6 @@ add_library(dmcf_core STATIC
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_warnings)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/CMakeLists.txt)
-  add_subdirectory(data)
-endif()
-
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sph/CMakeLists.txt)
-  add_subdirectory(sph)
-endif()
-
+add_subdirectory(data)
+add_subdirectory(sph)
 add_subdirectory(cli)

@@ -2,15 +2,8 @@
 add_executable(dmcf
   main.cpp
   cmd_version.cpp
+  cmd_inspect.cpp
+  cmd_convert.cpp
+  cmd_generate.cpp
 )
-target_link_libraries(dmcf PRIVATE dmcf_core dmcf_warnings)
-if(TARGET dmcf_data)
-  target_sources(dmcf PRIVATE cmd_inspect.cpp cmd_convert.cpp)
-  target_link_libraries(dmcf PRIVATE dmcf_data)
-  target_compile_definitions(dmcf PRIVATE DMCF_HAVE_DATA)
-endif()
-if(TARGET dmcf_sph)
-  target_sources(dmcf PRIVATE cmd_generate.cpp)
-  target_link_libraries(dmcf PRIVATE dmcf_sph)
-  target_compile_definitions(dmcf PRIVATE DMCF_HAVE_SPH)
-endif()
+target_link_libraries(dmcf PRIVATE dmcf_core dmcf_data dmcf_sph dmcf_warnings)

@@ -12,13 +12,9 @@ namespace dmcf::cli {
 const std::vector<Command>& commands() {
   static const std::vector<Command> table = {
       {"version", "print the dmcf and LibTorch versions", cmd_version},
-#ifdef DMCF_HAVE_DATA
       {"inspect", "describe a data set (GNS, DMCF or HDF5): splits, trajectories, particles", cmd_inspect},
       {"convert", "convert a data set to gns, dmcf or hdf5", cmd_convert},
-#endif
-#ifdef DMCF_HAVE_SPH
       {"generate", "simulate the scenes of a config (configs/data) into a data set with the SPH solver", cmd_generate},
-#endif
   };
   return table;
 }
