@@ -313,10 +313,7 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
   if (out.empty()) throw std::runtime_error("convert: the destination path is empty");
   if (fs::weakly_canonical(out) == fs::weakly_canonical(fs::path(src.path)))
     throw std::runtime_error(dst + ": is the source itself");
-  const fs::path tmp = out.string() + ".partial-" + std::to_string(::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
+  write_directory_atomically(out, [&](const fs::path& tmp) {
     WriteOptions resolved = options;
     if (!resolved.walls && src.format == Format::gns && !periodic(src.metadata)) resolved.walls = WallSampling{};
     auto writer = make_writer(to, tmp.string(), src.metadata, resolved);
@@ -331,7 +328,15 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
       writer->end_split();
     }
     writer->finish();
-    writer.reset();
+  });
+}
+
+void write_directory_atomically(const fs::path& out, const std::function<void(const fs::path& tmp)>& fill) {
+  const fs::path tmp = out.string() + ".partial-" + std::to_string(::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    fill(tmp);
     if (fs::exists(out)) fs::remove(out);
     fs::rename(tmp, out);
   } catch (...) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -84,6 +85,12 @@ std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir
 
 // Called with (bytes done, bytes total) of the split being read.
 using ProgressFn = std::function<void(const std::string& split, std::uint64_t done, std::uint64_t total)>;
+
+// Runs fill(tmp) on a new temporary sibling directory of `out` and renames it to `out` (replacing an empty
+// directory there) only when fill returns; when it throws, the temporary directory is removed and the
+// exception propagates. A failed write so leaves no partial output.
+void write_directory_atomically(const std::filesystem::path& out,
+                                const std::function<void(const std::filesystem::path& tmp)>& fill);
 
 // Converts a whole data set into directory `dst`. Everything is written into a temporary sibling directory that
 // replaces dst (which must not exist or be empty) only when all of it succeeded.

@@ -185,7 +185,10 @@ void parse_map_entry(Reader r, std::string_view& key, ParseValue value) {
   if (!seen_value) value(Reader(std::string_view(), 0));
 }
 
-void parse_features(Reader r, std::vector<std::pair<std::string_view, Feature>>& out) {
+// Calls fn(entry) for every field-1 entry of a message, the repeated member of Features, FeatureList and
+// FeatureLists; other fields are skipped.
+template <class F>
+void for_each_entry(Reader r, const char* message, F&& fn) {
   while (!r.done()) {
     int wire;
     const auto field = r.read_tag(wire);
@@ -193,42 +196,34 @@ void parse_features(Reader r, std::vector<std::pair<std::string_view, Feature>>&
       r.skip(wire);
       continue;
     }
-    r.expect(wire, len, field, "Features");
+    r.expect(wire, len, field, message);
+    fn(r.read_len());
+  }
+}
+
+void parse_features(Reader r, std::vector<std::pair<std::string_view, Feature>>& out) {
+  for_each_entry(r, "Features", [&](Reader entry) {
     std::string_view key;
     Feature f;
-    parse_map_entry(r.read_len(), key, [&](Reader v) { parse_feature(v, f); });
+    parse_map_entry(entry, key, [&](Reader v) { parse_feature(v, f); });
     out.emplace_back(key, std::move(f));
-  }
+  });
 }
 
 void parse_feature_list(Reader r, std::vector<Feature>& out) {
-  while (!r.done()) {
-    int wire;
-    const auto field = r.read_tag(wire);
-    if (field != 1) {
-      r.skip(wire);
-      continue;
-    }
-    r.expect(wire, len, field, "FeatureList");
+  for_each_entry(r, "FeatureList", [&](Reader entry) {
     out.emplace_back();
-    parse_feature(r.read_len(), out.back());
-  }
+    parse_feature(entry, out.back());
+  });
 }
 
 void parse_feature_lists(Reader r, std::vector<std::pair<std::string_view, std::vector<Feature>>>& out) {
-  while (!r.done()) {
-    int wire;
-    const auto field = r.read_tag(wire);
-    if (field != 1) {
-      r.skip(wire);
-      continue;
-    }
-    r.expect(wire, len, field, "FeatureLists");
+  for_each_entry(r, "FeatureLists", [&](Reader entry) {
     std::string_view key;
     std::vector<Feature> list;
-    parse_map_entry(r.read_len(), key, [&](Reader v) { parse_feature_list(v, list); });
+    parse_map_entry(entry, key, [&](Reader v) { parse_feature_list(v, list); });
     out.emplace_back(key, std::move(list));
-  }
+  });
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 #include "sph/generate.h"
 
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -154,12 +153,9 @@ GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& ou
       if (f.split == sp) ++total;
   }
 
-  const fs::path tmp = out.string() + ".partial-" + std::to_string(::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
   GenerateSummary sum;
   nlohmann::json scenes_log = nlohmann::json::array();
-  try {
+  data::write_directory_atomically(out, [&](const fs::path& tmp) {
     auto writer = data::make_writer(o.format, tmp.string(), md);
     data::Trajectory t;
     long done = 0;
@@ -223,13 +219,7 @@ GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& ou
     write_json((tmp / "generation.json").string(),
                {{"seed", seed}, {"config", c.file}, {"scenes", sum.scenes}, {"discarded", sum.discarded},
                 {"simulated_frames", sum.frames}, {"scene_log", scenes_log}});
-    if (fs::exists(out)) fs::remove(out);
-    fs::rename(tmp, out);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  });
   return sum;
 }
 

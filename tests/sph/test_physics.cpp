@@ -7,6 +7,7 @@
 
 #include "sph/generate.h"
 #include "sph/solver.h"
+#include "sph/validation.h"
 #include "sph_test_util.h"
 
 using namespace dmcf::sph;
@@ -25,11 +26,6 @@ scenes:
 )");
 }
 
-double max_coordinate(const std::vector<double>& x, int dim, int axis) {
-  double m = -INFINITY;
-  for (std::size_t i = std::size_t(axis); i < x.size(); i += std::size_t(dim)) m = std::max(m, x[i]);
-  return m;
-}
 
 }  // namespace
 
@@ -40,16 +36,10 @@ TEST_CASE("hydrostatic tank: pressure profile, rest and free surface after settl
   const double surface0 = max_coordinate(sim.positions(), 2, 1);
   for (int f = 0; f < 160; ++f) REQUIRE(sim.advance(0.0025));  // 0.4 s: ramp and settling
   const auto x = sim.positions();
-  const auto p = sim.pressures();
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double exact = c.solver.rho0 * g * (H - x[2 * i + 1]);
-    num += (p[i] - exact) * (p[i] - exact);
-    den += exact * exact;
-  }
+  const double error = hydrostatic_pressure_error(sim, c.solver.rho0, g, H);
   const Diagnostics d = sim.diagnostics();
-  INFO("H " << H << ": L2 pressure error " << std::sqrt(num / den) << ", max speed " << d.max_speed);
-  CHECK(std::sqrt(num / den) < 0.03);
+  INFO("H " << H << ": L2 pressure error " << error << ", max speed " << d.max_speed);
+  CHECK(error < 0.03);
   CHECK(d.max_speed < 0.01 * std::sqrt(g * H));
   CHECK(std::abs(max_coordinate(x, 2, 1) - surface0) < 0.5 * c.solver.dx);
   CHECK(d.in_solid == 0);

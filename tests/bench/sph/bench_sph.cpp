@@ -16,6 +16,7 @@
 
 #include "sph/config.h"
 #include "sph/solver.h"
+#include "sph/validation.h"
 
 using namespace dmcf::sph;
 
@@ -47,41 +48,30 @@ Result run(long target, int frames) {
 
 std::string config_path(const char* name) { return std::string(DMCF_SOURCE_DIR) + "/configs/data/" + name; }
 
-double max_coordinate(const std::vector<double>& x, int axis) {
-  double m = -INFINITY;
-  for (std::size_t i = std::size_t(axis); i < x.size(); i += 2) m = std::max(m, x[i]);
-  return m;
-}
 
 void hydrostatic(const char* file, double H) {
   const GeneratorConfig c = load_config(config_path(file));
   Simulation sim(c.scenes[0].scene, c.solver);
-  const double top0 = max_coordinate(sim.positions(), 1), g = 9.81;
+  const double top0 = max_coordinate(sim.positions(), 2, 1), g = 9.81;
   for (long f = 1; f < c.frames; ++f) sim.advance(c.frame_dt);
   const auto x = sim.positions();
-  const auto p = sim.pressures();
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double exact = c.solver.rho0 * g * (H - x[2 * i + 1]);
-    num += (p[i] - exact) * (p[i] - exact);
-    den += exact * exact;
-  }
+  const double error = hydrostatic_pressure_error(sim, c.solver.rho0, g, H);
   const Diagnostics d = sim.diagnostics();
   std::printf("%s (%zu particles, t = %.2f s): pressure L2 error %.4f (limit 0.03), max speed %.2e m/s (limit "
               "%.2e), surface moved %.1e m (limit %.4f), %ld in walls\n",
-              file, sim.fluid_count(), d.time, std::sqrt(num / den), d.max_speed, 0.01 * std::sqrt(g * H),
-              max_coordinate(x, 1) - top0, 0.5 * c.solver.dx, d.in_solid);
+              file, sim.fluid_count(), d.time, error, d.max_speed, 0.01 * std::sqrt(g * H),
+              max_coordinate(x, 2, 1) - top0, 0.5 * c.solver.dx, d.in_solid);
 }
 
 void dam_break() {
   const GeneratorConfig c = load_config(config_path("dam_break_2d.yaml"));
   Simulation sim(c.scenes[0].scene, c.solver);
   const double a = 0.2, dx = c.solver.dx, tscale = std::sqrt(2 * 9.81 / a);
-  std::vector<double> T{0}, Z{(max_coordinate(sim.positions(), 0) + 0.5 * dx) / a};
+  std::vector<double> T{0}, Z{(max_coordinate(sim.positions(), 2, 0) + 0.5 * dx) / a};
   while (T.back() < 3.1) {
     sim.advance(c.frame_dt);
     T.push_back(sim.time() * tscale);
-    Z.push_back((max_coordinate(sim.positions(), 0) + 0.5 * dx) / a);
+    Z.push_back((max_coordinate(sim.positions(), 2, 0) + 0.5 * dx) / a);
   }
   std::printf("dam_break_2d.yaml (%zu particles): front Z = x/a against Koshizuka & Oka\n", sim.fluid_count());
   const double experiment[][2] = {{0.381, 1.111}, {0.769, 1.252}, {1.153, 1.505}, {1.537, 1.892}, {1.935, 2.241},
