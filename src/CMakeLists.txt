@@ -2,6 +2,7 @@
 add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp
+  models/dmcf.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_warnings)

@@ -15,6 +15,6 @@ function(dmcf_add_test name)
   catch_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
 endfunction()
 
-foreach(dir support ops modules formats sph bench)
+foreach(dir support ops modules models formats sph bench)
   add_subdirectory(${dir})
 endforeach()

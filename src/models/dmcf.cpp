@@ -1,0 +1,199 @@
+#include "models/dmcf.h"
+
+#include <torch/nn/init.h>
+#include <torch/torch.h>
+
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "dmcf/ops.h"
+
+namespace dmcf {
+namespace {
+
+void check_options(const DmcfOptions& o) {
+  const auto fail = [](const std::string& what) { throw std::invalid_argument("dmcf model: " + what); };
+  if (o.dim != 2 && o.dim != 3) fail("dim: expected 2 or 3, got " + std::to_string(o.dim));
+  if (o.layer_channels.size() < 3 || o.layer_channels[0].size() != 1)
+    fail("layer_channels: expected [[preprocessing width], trunk layers..., [last]] with at least one trunk layer");
+  const size_t scales = o.strides.size();
+  if (scales == 0 || o.particle_radii.size() != scales)
+    fail("strides and particle_radii: expected one entry per scale, got " + std::to_string(scales) + " and " +
+         std::to_string(o.particle_radii.size()));
+  for (size_t l = 1; l + 1 < o.layer_channels.size(); ++l)
+    if (o.layer_channels[l].size() != scales)
+      fail("layer_channels[" + std::to_string(l) + "]: expected one width per scale (" + std::to_string(scales) + ")");
+  if (o.layer_channels.back().size() != 1) fail("layer_channels: the last layer writes scale 0 only");
+  if (o.voxel_size.size() != 3 || o.out_scale.size() != 3) fail("voxel_size and out_scale: expected 3 values");
+  if (o.conv_kernel.size() != 3 || o.ascc_kernel.size() != 3) fail("kernels: expected [D, H, W]");
+}
+
+ContinuousConv make_conv(const DmcfOptions& o, int64_t cin, int64_t cout, double radius) {
+  return ContinuousConv(ContinuousConvOptions(cin, cout, o.conv_kernel, radius)
+                            .window("poly6")
+                            .coordinate_mapping("ball_to_cube_volume_preserving")
+                            .interpolation("linear")
+                            .align_corners(true)
+                            .normalize(false));
+}
+
+// Dense layers of the reference: Glorot-uniform weights, zero bias.
+torch::nn::Linear make_dense(int64_t cin, int64_t cout) {
+  torch::nn::Linear d(cin, cout);
+  torch::NoGradGuard no_grad;
+  torch::nn::init::xavier_uniform_(d->weight);
+  d->bias.zero_();
+  return d;
+}
+
+// [N, dim] -> [N, 3] with zeros for the missing axes.
+at::Tensor to3(const at::Tensor& t) {
+  if (t.size(-1) == 3) return t;
+  std::vector<int64_t> pad_shape(t.sizes().begin(), t.sizes().end());
+  pad_shape.back() = 3 - t.size(-1);
+  return at::cat({t, at::zeros(pad_shape, t.options())}, -1);
+}
+
+}  // namespace
+
+at::Tensor gravity_rotation(const at::Tensor& gravity3) {
+  const at::Tensor g = gravity3.to(at::kDouble);
+  const double norm = g.norm().item<double>();
+  const auto opts = gravity3.options();
+  if (norm == 0) return at::eye(3, opts);
+  const at::Tensor a = g / norm, b = at::tensor({0.0, -1.0, 0.0}, g.options());
+  const double c = at::dot(a, b).item<double>();
+  if (c < -1 + 1e-12) return -at::eye(3, opts);  // gravity along +y: the reference's -I
+  const at::Tensor v = at::cross(a, b, 0);
+  const double vx = v[0].item<double>(), vy = v[1].item<double>(), vz = v[2].item<double>();
+  const at::Tensor k = at::tensor({0.0, -vz, vy, vz, 0.0, -vx, -vy, vx, 0.0}, g.options()).view({3, 3});
+  return (at::eye(3, g.options()) + k + at::mm(k, k) / (1 + c)).to(opts.dtype());
+}
+
+DmcfImpl::DmcfImpl(DmcfOptions o) : options(std::move(o)) {
+  check_options(options);
+  const int64_t w0 = options.layer_channels[0][0], r0_channels = 3 * w0;
+  const double r0 = options.particle_radii[0];
+  fluid_conv_ = register_module("fluid_convs", make_conv(options, fluid_features(), w0, r0));
+  obs_conv_ = register_module("obs_convs", make_conv(options, 4, w0, r0));
+  fluid_dense_ = register_module("fluid_dense", make_dense(fluid_features(), w0));
+  obs_dense_ = register_module("obs_dense", make_dense(4, w0));
+
+  std::vector<int64_t> in_channels = {r0_channels};  // layer 1 reads scale 0 only
+  const size_t layers = options.layer_channels.size();
+  convs_.resize(layers);
+  denses_.resize(layers);
+  for (size_t l = 1; l < layers; ++l) {
+    const auto& out_channels = options.layer_channels[l];
+    convs_[l].resize(out_channels.size());
+    denses_[l].resize(out_channels.size(), torch::nn::Linear(nullptr));
+    for (size_t s = 0; s < out_channels.size(); ++s) {
+      for (size_t sp = 0; sp < in_channels.size(); ++sp) {
+        const double radius = options.particle_radii[std::max(s, sp)];
+        convs_[l][s].push_back(register_module(
+            "conv" + std::to_string(l) + "_" + std::to_string(sp) + "to" + std::to_string(s),
+            make_conv(options, in_channels[sp], out_channels[s], radius)));
+      }
+      if (s < in_channels.size())
+        denses_[l][s] = register_module("dense" + std::to_string(l) + "_" + std::to_string(s),
+                                        make_dense(in_channels[s], out_channels[s]));
+    }
+    in_channels = out_channels;
+  }
+  ascc_ = register_module("sym_convs", AntisymmetricConv(AntisymmetricConvOptions(in_channels[0], options.out_channels,
+                                                                                  options.ascc_kernel, r0)));
+}
+
+DmcfStep DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
+                           const at::Tensor& boundary, const at::Tensor& boundary_normals) {
+  const DmcfOptions& o = options;
+  const int64_t n = positions.size(0);
+  const auto opts = positions.options();
+
+  // 1. Optional gravity-equivariant frame: gravity along -y.
+  at::Tensor g = to3(gravity.view({1, -1})).view({3});
+  const at::Tensor R = o.gravity_transform ? gravity_rotation(g) : at::eye(3, opts);
+  const at::Tensor x = at::mm(to3(positions), R.t()), v = at::mm(to3(velocities), R.t());
+  const at::Tensor bnd_all = at::mm(to3(boundary), R.t()), nrm_all = at::mm(to3(boundary_normals), R.t());
+  g = at::mv(R, g);
+
+  // 2. Advection (semi-implicit Euler).
+  const at::Tensor v_star = v + o.dt * g;
+  const at::Tensor x_star = x + o.dt * v_star;
+
+  // 3. Boundary crop: the fluid's bounding box grown by 2 * particle_radii[-1].
+  at::Tensor bnd = bnd_all, nrm = nrm_all;
+  if (bnd_all.size(0) > 0 && n > 0) {
+    const double margin = 2 * o.particle_radii.back();
+    const at::Tensor lo = std::get<0>(x_star.min(0)) - margin, hi = std::get<0>(x_star.max(0)) + margin;
+    const at::Tensor keep = at::logical_and(bnd_all >= lo, bnd_all <= hi).all(1).nonzero().view({-1});
+    bnd = bnd_all.index_select(0, keep);
+    nrm = nrm_all.index_select(0, keep);
+  }
+  const int64_t nb = bnd.size(0);
+
+  // 4. Features: fluid [1, v*, g], boundary [1, n].
+  std::vector<at::Tensor> fluid_parts = {at::ones({n, 1}, opts), v_star};
+  if (o.use_acc) fluid_parts.push_back(g.view({1, 3}).expand({n, 3}));
+  const at::Tensor fluid_feats = at::cat(fluid_parts, 1);
+  const at::Tensor bnd_feats = at::cat({at::ones({nb, 1}, opts), nrm}, 1);
+
+  // 5. Type-aware preprocessing onto all points P = [x*; b].
+  const at::Tensor P = at::cat({x_star, bnd}, 0);
+  const NeighborList fluid_to_p = fluid_conv_->neighbors(x_star, P);
+  const at::Tensor h0 = at::cat({fluid_conv_->forward(fluid_feats, x_star, P, &fluid_to_p),
+                                 obs_conv_->forward(bnd_feats, bnd, P),
+                                 at::cat({fluid_dense_->forward(fluid_feats), obs_dense_->forward(bnd_feats)}, 0)},
+                                1);
+
+  // 6. Trunk over the scales; one neighbour search per (input scale, output scale) pair.
+  std::vector<at::Tensor> points = {P};
+  for (int64_t s = 1; s < num_scales(); ++s) points.push_back(ops::query_points(P, o.voxel_size, o.strides[s]));
+  // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once.
+  std::map<std::pair<size_t, size_t>, NeighborList> lists;
+  const auto neighbors = [&](size_t sp, size_t s) -> const NeighborList& {
+    auto it = lists.find({sp, s});
+    if (it == lists.end())
+      it = lists.emplace(std::make_pair(sp, s), find_neighbors(points[sp], points[s],
+                                                               o.particle_radii[std::max(s, sp)], Window::Poly6,
+                                                               false))
+               .first;
+    return it->second;
+  };
+  std::vector<at::Tensor> h = {h0};
+  for (size_t l = 1; l < convs_.size(); ++l) {
+    std::vector<at::Tensor> relu_h;
+    for (const auto& t : h) relu_h.push_back(at::relu(t));
+    std::vector<at::Tensor> next;
+    for (size_t s = 0; s < convs_[l].size(); ++s) {
+      at::Tensor out;
+      for (size_t sp = 0; sp < convs_[l][s].size(); ++sp) {
+        const at::Tensor y = convs_[l][s][sp]->forward(relu_h[sp], points[sp], points[s], &neighbors(sp, s));
+        out = out.defined() ? out + y : y;
+      }
+      if (!denses_[l][s].is_empty()) out = out + denses_[l][s]->forward(relu_h[s]);
+      if (s < h.size() && h[s].size(1) == out.size(1)) out = out + h[s];  // residual where widths match
+      next.push_back(out);
+    }
+    h = std::move(next);
+  }
+
+  // 7.-8. ASCC over fluid and boundary particles; boundary rows are dropped from the correction.
+  const at::Tensor o3 = to3(ascc_->forward(at::relu(h[0]), P));
+  const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
+  const at::Tensor x_new = x_star + corrections.slice(0, 0, n);
+
+  DmcfStep step;
+  // Back to the caller's frame (R is orthogonal) and dimension.
+  step.positions = at::mm(x_new, R).slice(1, 0, o.dim);
+  step.velocities = ((at::mm(x_new, R) - to3(positions)) / o.dt).slice(1, 0, o.dim);
+  step.corrections = at::mm(corrections, R);
+  // 9. Fluid neighbours of each fluid particle within r0, itself included.
+  const at::Tensor splits = fluid_to_p.row_splits.slice(0, 0, n + 1);
+  step.fluid_neighbors = splits.slice(0, 1) - splits.slice(0, 0, n);
+  return step;
+}
+
+}  // namespace dmcf

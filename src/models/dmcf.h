@@ -1,0 +1,71 @@
+// The DMCF network (Prantl et al. 2022; shared/reference/dmcf.md 1-2): type-aware preprocessing, a
+// multi-scale CConv trunk and an antisymmetric output layer whose position corrections sum to zero over
+// fluid and boundary particles.
+#pragma once
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/moduledict.h>
+#include <torch/nn/modules/container/modulelist.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/pimpl.h>
+
+#include <vector>
+
+#include "modules/continuous_conv.h"
+
+namespace dmcf {
+
+struct DmcfOptions {
+  int dim = 2;  // 2: kernels of depth 1 and z = 0; 3
+  // Channels per trunk layer and output scale. The first entry holds the preprocessing width (8 per
+  // branch in the reference); the last layer writes scale 0 only.
+  std::vector<std::vector<int64_t>> layer_channels = {{8}, {16, 8, 4, 4}, {32, 16, 8, 4}, {32, 16, 8, 4}, {32}};
+  int64_t out_channels = 2;                         // the ASCC output: 2 (2D) or 3
+  std::vector<int64_t> conv_kernel = {1, 8, 8};     // [D, H, W]
+  std::vector<int64_t> ascc_kernel = {1, 8, 8};     // [D, H, W], H even
+  std::vector<int64_t> strides = {1, 2, 4, 8};      // per scale; scale 0 is the particles themselves
+  std::vector<double> particle_radii = {0.01, 0.02, 0.04, 0.08};  // search radius per scale
+  std::vector<double> voxel_size = {0.005, 0.005, 0};             // per axis; 0: not gridded
+  double dt = 0.0025;
+  std::vector<double> out_scale = {6.25e-6, 6.25e-6, 0};  // per axis, applied to the ASCC output
+  bool use_acc = true;            // gravity as an input feature of fluid particles
+  bool gravity_transform = true;  // rotate each scene so that gravity points along -y
+};
+
+// What one step returns; positions and velocities in the caller's dimension [N, dim].
+struct DmcfStep {
+  at::Tensor positions;        // [N, dim] x_new
+  at::Tensor velocities;       // [N, dim] (x_new - x) / dt
+  at::Tensor corrections;      // [N + Nb_cropped, 3] the ASCC output times out_scale, boundary rows included
+  at::Tensor fluid_neighbors;  // [N] fluid neighbours within particle_radii[0], self included (for the loss)
+};
+
+class DmcfImpl : public torch::nn::Module {
+ public:
+  explicit DmcfImpl(DmcfOptions options);
+
+  // One time step. positions, velocities [N, dim]; gravity [dim]; boundary points and normals [Nb, dim]
+  // (Nb may be 0).
+  DmcfStep forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
+                   const at::Tensor& boundary, const at::Tensor& boundary_normals);
+
+  const DmcfOptions options;
+
+ private:
+  int64_t num_scales() const { return static_cast<int64_t>(options.strides.size()); }
+  int64_t fluid_features() const { return options.use_acc ? 7 : 4; }
+
+  ContinuousConv fluid_conv_{nullptr}, obs_conv_{nullptr};
+  torch::nn::Linear fluid_dense_{nullptr}, obs_dense_{nullptr};
+  // convs_[l][s][s']: trunk layer l (from 1), output scale s, input scale s'; denses_[l][s] same-scale.
+  std::vector<std::vector<std::vector<ContinuousConv>>> convs_;
+  std::vector<std::vector<torch::nn::Linear>> denses_;
+  AntisymmetricConv ascc_{nullptr};
+};
+TORCH_MODULE(Dmcf);
+
+// The rotation that maps gravity's direction onto (0, -1, 0) (Rodrigues; -I when antiparallel; I for zero
+// gravity), as a [3, 3] matrix R applied as x R^T.
+at::Tensor gravity_rotation(const at::Tensor& gravity3);
+
+}  // namespace dmcf

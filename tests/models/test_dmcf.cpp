@@ -1,0 +1,145 @@
+// The DMCF network: the reference parameter counts, the antisymmetric output (corrections sum to zero
+// over fluid and boundary particles, so momentum is conserved without walls), advection and the gravity
+// frame, and the fluid-neighbour counts kept for the loss.
+#include <ATen/ATen.h>
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "models/dmcf.h"
+#include "support/naive_ops.h"
+
+namespace {
+
+int64_t parameter_count(torch::nn::Module& m) {
+  int64_t n = 0;
+  for (const auto& p : m.parameters()) n += p.numel();
+  return n;
+}
+
+dmcf::DmcfOptions water_ramps() {
+  dmcf::DmcfOptions o;
+  o.layer_channels = {{8}, {16, 8, 4}, {32, 16, 8}, {32, 16, 8}, {32}};
+  o.strides = {1, 2, 4};
+  o.particle_radii = {0.02, 0.04, 0.08};
+  o.voxel_size = {0.01, 0.01, 0};
+  o.out_scale = {1e-4, 1e-4, 0};
+  o.use_acc = false;
+  o.gravity_transform = false;
+  return o;
+}
+
+dmcf::DmcfOptions liquid3d() {
+  dmcf::DmcfOptions o;
+  o.dim = 3;
+  o.layer_channels = {{8}, {16, 8, 4}, {32, 16, 8}, {32}};
+  o.out_channels = 3;
+  o.conv_kernel = {4, 4, 4};
+  o.ascc_kernel = {6, 6, 6};
+  o.strides = {1, 2, 4};
+  o.particle_radii = {0.1, 0.2, 0.4};
+  o.voxel_size = {0.025, 0.025, 0.025};
+  o.dt = 0.02;
+  o.out_scale = {0.0078125, 0.0078125, 0.0078125};
+  o.use_acc = false;
+  o.gravity_transform = false;
+  return o;
+}
+
+// A block of fluid on a jittered lattice at spacing dx with the given lower-left corner (2D, [n, 2]).
+at::Tensor fluid_block(int64_t nx, int64_t ny, double dx, double x0, double y0) {
+  const at::Tensor g = at::stack(at::meshgrid({at::arange(nx), at::arange(ny)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat);
+  return g * dx + at::tensor({x0, y0}, at::kFloat) + (at::rand(g.sizes()) - 0.5) * (0.2 * dx);
+}
+
+}  // namespace
+
+TEST_CASE("DMCF: parameter counts equal the reference checkpoints", "[train]") {
+  dmcf::Dmcf wbc(dmcf::DmcfOptions{});
+  CHECK(parameter_count(*wbc) == 537376);
+  dmcf::Dmcf ramps(water_ramps());
+  CHECK(parameter_count(*ramps) == 469036);
+  dmcf::Dmcf liquid(liquid3d());
+  CHECK(parameter_count(*liquid) == 275084);
+}
+
+TEST_CASE("DMCF: corrections sum to zero over fluid and boundary; no walls conserve momentum", "[train]") {
+  at::manual_seed(11);
+  dmcf::DmcfOptions o;
+  o.out_scale = {1, 1, 0};  // unit scale so that the corrections are O(1) and the relative test is meaningful
+  dmcf::Dmcf model(o);
+  torch::NoGradGuard no_grad;
+  const at::Tensor x = fluid_block(16, 12, 0.01, 0.3, 0.1);
+  const at::Tensor v = at::randn(x.sizes()) * 0.1;
+  // A floor of boundary samples under the block, normals +y.
+  const at::Tensor floor_x = at::arange(20).to(at::kFloat) * 0.01 + 0.29;
+  const at::Tensor b = at::stack({floor_x, at::full({20}, 0.09)}, 1);
+  const at::Tensor n = at::stack({at::zeros({20}), at::ones({20})}, 1);
+  const at::Tensor gravity = at::tensor({0.3f, -9.81f});
+
+  const dmcf::DmcfStep step = model->forward(x, v, gravity, b, n);
+  REQUIRE(step.positions.sizes() == x.sizes());
+  REQUIRE(step.corrections.size(0) > x.size(0));  // boundary rows are part of the output
+  const double total = step.corrections.sum(0).abs().max().item<double>();
+  const double scale = step.corrections.abs().sum().item<double>();
+  INFO("|sum corrections| " << total << ", sum |corrections| " << scale);
+  CHECK(scale > 0);
+  CHECK(total <= 1e-6 * scale);
+  CHECK(step.corrections.select(1, 2).abs().max().item<double>() == 0);  // 2D stays in the plane
+
+  // Two drops, no walls, no gravity: the fluid's total momentum does not change.
+  const at::Tensor drops = at::cat({fluid_block(8, 8, 0.01, 0.2, 0.5), fluid_block(8, 8, 0.01, 0.27, 0.5)}, 0);
+  const at::Tensor dv =
+      at::cat({at::tensor({1.0f, 0.0f}).expand({64, 2}), at::tensor({-0.5f, 0.0f}).expand({64, 2})}, 0);
+  const at::Tensor none = at::empty({0, 2});
+  o.gravity_transform = false;
+  dmcf::Dmcf free_model(o);
+  const dmcf::DmcfStep s2 = free_model->forward(drops, dv, at::zeros({2}), none, none);
+  const double before = dv.sum(0).abs().max().item<double>() + 1e-30;
+  const double drift = (s2.velocities.sum(0) - dv.sum(0)).abs().max().item<double>();
+  const double moved = (s2.velocities - dv).abs().sum().item<double>();
+  INFO("momentum drift " << drift << " (velocity change " << moved << ", initial |sum v| " << before << ")");
+  CHECK(moved > 0);
+  CHECK(drift <= 1e-6 * moved);
+}
+
+TEST_CASE("DMCF: with zero output scale a step is advection, in any gravity frame", "[train]") {
+  at::manual_seed(12);
+  for (const bool transform : {false, true}) {
+    dmcf::DmcfOptions o;
+    o.out_scale = {0, 0, 0};
+    o.gravity_transform = transform;
+    dmcf::Dmcf model(o);
+    torch::NoGradGuard no_grad;
+    const at::Tensor x = fluid_block(6, 5, 0.01, 0.4, 0.4), v = at::randn({30, 2});
+    const at::Tensor g = at::tensor({4.0f, -7.0f});
+    const dmcf::DmcfStep s = model->forward(x, v, g, at::empty({0, 2}), at::empty({0, 2}));
+    const at::Tensor v_star = v + o.dt * g;
+    INFO("gravity transform " << transform);
+    CHECK((s.positions - (x + o.dt * v_star)).abs().max().item<float>() < 1e-6f);
+    CHECK((s.velocities - v_star).abs().max().item<float>() < 1e-3f);
+  }
+}
+
+TEST_CASE("DMCF: the gravity rotation maps gravity onto -y", "[train]") {
+  const auto down = at::tensor({0.0, -1.0, 0.0}, at::kDouble);
+  for (const auto& g : {at::tensor({3.0, -4.0, 0.0}, at::kDouble), at::tensor({1.0, 2.0, -2.0}, at::kDouble),
+                        at::tensor({0.0, -9.81, 0.0}, at::kDouble)}) {
+    const at::Tensor R = dmcf::gravity_rotation(g);
+    CHECK((at::mv(R, g / g.norm()) - down).abs().max().item<double>() < 1e-12);
+    CHECK((at::mm(R, R.t()) - at::eye(3, at::kDouble)).abs().max().item<double>() < 1e-12);
+  }
+  CHECK(at::equal(dmcf::gravity_rotation(at::tensor({0.0, 2.0, 0.0}, at::kDouble)), -at::eye(3, at::kDouble)));
+  CHECK(at::equal(dmcf::gravity_rotation(at::zeros({3}, at::kDouble)), at::eye(3, at::kDouble)));
+}
+
+TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself", "[train]") {
+  at::manual_seed(13);
+  dmcf::Dmcf model(dmcf::DmcfOptions{});
+  torch::NoGradGuard no_grad;
+  const at::Tensor x = fluid_block(7, 7, 0.008, 0.5, 0.5), v = at::zeros({49, 2});
+  const dmcf::DmcfStep s = model->forward(x, v, at::tensor({0.0f, -9.81f}), at::empty({0, 2}), at::empty({0, 2}));
+  // Counted after advection, where the step's convolutions see the particles.
+  const at::Tensor xs = at::cat({x, at::zeros({49, 1})}, 1) + 0.0025 * (0.0025 * at::tensor({0.0f, -9.81f, 0.0f}));
+  const auto nb = dmcf::naive::naive_radius_search(xs, xs, 0.01, false);
+  CHECK(at::equal(s.fluid_neighbors, nb.row_splits.slice(0, 1) - nb.row_splits.slice(0, 0, -1)));
+}
