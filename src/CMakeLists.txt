@@ -3,9 +3,10 @@ add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp
   models/dmcf.cpp
+  models/tf_checkpoint.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_warnings)
+target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_data dmcf_warnings)
 
 add_subdirectory(data)
 add_subdirectory(sph)

@@ -1,11 +1,16 @@
 // The DMCF network: the reference parameter counts, the antisymmetric output (corrections sum to zero
 // over fluid and boundary particles, so momentum is conserved without walls), advection and the gravity
-// frame, and the fluid-neighbour counts kept for the loss.
+// frame, the fluid-neighbour counts kept for the loss, and the import of the reference TF checkpoint.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
 #include "models/dmcf.h"
+#include "models/tf_checkpoint.h"
 #include "support/naive_ops.h"
 
 namespace {
@@ -142,4 +147,61 @@ TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself
   const at::Tensor xs = at::cat({x, at::zeros({49, 1})}, 1) + 0.0025 * (0.0025 * at::tensor({0.0f, -9.81f, 0.0f}));
   const auto nb = dmcf::naive::naive_radius_search(xs, xs, 0.01, false);
   CHECK(at::equal(s.fluid_neighbors, nb.row_splits.slice(0, 1) - nb.row_splits.slice(0, 0, -1)));
+}
+
+// The published Liquid3d checkpoint (shared/data/external/dmcf/Liquid3d, PROVENANCE.md).
+namespace {
+
+const std::string kLiquid3d = std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/dmcf/Liquid3d/ckpt";
+
+}  // namespace
+
+TEST_CASE("TF checkpoint: the Liquid3d reference imports completely", "[train]") {
+  const auto vars = dmcf::read_tf_checkpoint(kLiquid3d);
+  REQUIRE(vars.count("model/sym_convs/0/kernel") == 1);
+  CHECK(vars.at("model/sym_convs/0/kernel").shape == std::vector<int64_t>{6, 3, 6, 32, 3});
+  CHECK(vars.at("model/fluid_convs/kernel").shape == std::vector<int64_t>{4, 4, 4, 4, 8});
+  for (const auto& [name, v] : vars) CHECK(name.find("OPTIMIZER_SLOT") == std::string::npos);
+
+  dmcf::Dmcf model(liquid3d());
+  CHECK(dmcf::import_tf_checkpoint(*model, vars) == 275084);
+  // Values land where they belong: the ASCC half kernel as is, Dense kernels transposed.
+  const auto& sym = vars.at("model/sym_convs/0/kernel");
+  const auto& dense = vars.at("model/denses/1/1/0/1/kernel");  // layer 2, scale 1: [8, 16]
+  auto params = model->named_parameters();
+  CHECK(params["sym_convs.half_kernel"].flatten()[100].item<float>() == sym.values[100]);
+  CHECK(params["dense2_1.weight"].sizes() == at::IntArrayRef({16, 8}));
+  CHECK(params["dense2_1.weight"][3][5].item<float>() == dense.values[5 * 16 + 3]);
+  CHECK(params["conv1_0to2.kernel"].sizes() == at::IntArrayRef({4, 4, 4, 24, 4}));  // _all_convs/4: scale 0 -> 2
+  CHECK(at::equal(params["conv1_0to2.kernel"].flatten(),
+                  torch::from_blob(const_cast<float*>(vars.at("model/_all_convs/4/1/kernel").values.data()),
+                                   {4 * 4 * 4 * 24 * 4})));
+}
+
+TEST_CASE("TF checkpoint: missing variables, wrong shapes and corrupt bytes are refused", "[train]") {
+  auto vars = dmcf::read_tf_checkpoint(kLiquid3d);
+  dmcf::Dmcf model(liquid3d());
+  auto missing = vars;
+  missing.erase("model/_all_convs/7/1/kernel");
+  CHECK_THROWS_WITH(dmcf::import_tf_checkpoint(*model, missing), Catch::Contains("missing model/_all_convs/7/1/kernel"));
+  // The WBC-SPH architecture has other shapes: every mismatch is listed.
+  dmcf::Dmcf wbc(dmcf::DmcfOptions{});
+  CHECK_THROWS_WITH(dmcf::import_tf_checkpoint(*wbc, vars), Catch::Contains("model/fluid_convs/kernel has shape"));
+
+  // A flipped byte in the tensor data fails its CRC.
+  const std::string dir = std::string(std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") + "/dmcf-ckpt-test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(kLiquid3d + ".index", dir + "/ckpt.index");
+  std::filesystem::copy_file(kLiquid3d + ".data-00000-of-00001", dir + "/ckpt.data-00000-of-00001");
+  std::filesystem::permissions(dir + "/ckpt.data-00000-of-00001", std::filesystem::perms::owner_write,
+                               std::filesystem::perm_options::add);
+  {
+    std::fstream f(dir + "/ckpt.data-00000-of-00001", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(1000);
+    f.put('\x5a');
+  }
+  CHECK_THROWS_WITH(dmcf::read_tf_checkpoint(dir + "/ckpt"), Catch::Contains("CRC-32C mismatch"));
+  CHECK_THROWS_WITH(dmcf::read_tf_checkpoint(dir + "/nothing"), Catch::Contains("cannot open"));
+  std::filesystem::remove_all(dir);
 }
