@@ -8,6 +8,7 @@ add_library(dmcf_core STATIC
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_data dmcf_warnings)
 
+add_subdirectory(config)
 add_subdirectory(data)
 add_subdirectory(sph)
 add_subdirectory(cli)

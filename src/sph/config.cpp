@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "config/yaml_reader.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -14,89 +16,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  if (n.IsSequence()) return "a list of " + std::to_string(n.size());
-  if (n.IsMap()) return "a map";
-  return "nothing";
-}
-
-// Reads typed values out of one config file, naming the file, line and key path on every error.
-class Reader {
+// The typed readers of dmcf_config plus the geometric values of scene files.
+class Reader : public config::YamlReader {
  public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+  using YamlReader::YamlReader;
 
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& path, const std::string& msg) const {
-    const int line = n.IsDefined() && n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
-    throw std::runtime_error(file_ + (line ? ":" + std::to_string(line) : "") + ": key '" + path + "': " + msg);
-  }
-  [[noreturn]] void expected(const YAML::Node& n, const std::string& path, const std::string& what) const {
-    fail(n, path, "expected " + what + ", found " + describe(n));
-  }
-
-  void keys(const YAML::Node& n, const std::string& path, const std::vector<std::string>& allowed) const {
-    if (!n.IsMap()) expected(n, path.empty() ? "(top level)" : path, "a map");
-    for (const auto& kv : n) {
-      const std::string key = kv.first.Scalar();
-      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
-      const auto nearest = std::min_element(allowed.begin(), allowed.end(), [&](const auto& a, const auto& b) {
-        return edit_distance(key, a) < edit_distance(key, b);
-      });
-      const int line = kv.first.Mark().line + 1;
-      throw std::runtime_error(file_ + ":" + std::to_string(line) + ": unknown key '" + join(path, key) +
-                               "'; the nearest valid key is '" + *nearest + "'");
-    }
-  }
-
-  static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  double number(const YAML::Node& n, const std::string& path) const {
-    double v = 0;
-    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v)) expected(n, path, "a number");
-    return v;
-  }
-  double positive(const YAML::Node& n, const std::string& path) const {
-    const double v = number(n, path);
-    if (!(v > 0)) expected(n, path, "a number > 0");
-    return v;
-  }
-  double non_negative(const YAML::Node& n, const std::string& path) const {
-    const double v = number(n, path);
-    if (v < 0) expected(n, path, "a number >= 0");
-    return v;
-  }
-  long integer(const YAML::Node& n, const std::string& path, long min) const {
-    long v = 0;
-    if (!n.IsScalar() || !YAML::convert<long>::decode(n, v) || v < min)
-      expected(n, path, "an integer >= " + std::to_string(min));
-    return v;
-  }
-  bool boolean(const YAML::Node& n, const std::string& path) const {
-    bool v = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) expected(n, path, "true or false");
-    return v;
-  }
-  std::string text(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsScalar()) expected(n, path, "a string");
-    return n.Scalar();
-  }
   Vec3 vector(const YAML::Node& n, const std::string& path, int dim) const {
     if (!n.IsSequence() || int(n.size()) != dim) expected(n, path, "a list of " + std::to_string(dim) + " numbers");
     Vec3 v{};
@@ -125,8 +49,6 @@ class Reader {
     return d;
   }
 
- private:
-  std::string file_;
 };
 
 void read_solver(const Reader& r, const YAML::Node& n, SolverParams& s) {
