@@ -5,5 +5,6 @@ add_executable(dmcf
   cmd_inspect.cpp
   cmd_convert.cpp
   cmd_generate.cpp
+  cmd_summary.cpp
 )
-target_link_libraries(dmcf PRIVATE dmcf_core dmcf_data dmcf_sph dmcf_warnings)
+target_link_libraries(dmcf PRIVATE dmcf_core dmcf_config dmcf_data dmcf_sph dmcf_warnings)

@@ -15,6 +15,7 @@ const std::vector<Command>& commands() {
       {"inspect", "describe a data set (GNS, DMCF or HDF5): splits, trajectories, particles", cmd_inspect},
       {"convert", "convert a data set to gns, dmcf or hdf5", cmd_convert},
       {"generate", "simulate the scenes of a config (configs/data) into a data set with the SPH solver", cmd_generate},
+      {"summary", "print the layers and the parameter count of a configured model", cmd_summary},
   };
   return table;
 }

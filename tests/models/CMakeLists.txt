@@ -1,2 +1,4 @@
-# The models of src/models.
-dmcf_add_test(test_models LABEL train SOURCES test_dmcf.cpp LIBS dmcf_core dmcf_test_support)
+# The models of src/models and the model configs.
+dmcf_add_test(test_models LABEL train SOURCES test_dmcf.cpp LIBS dmcf_core dmcf_config dmcf_test_support)
+target_compile_definitions(test_models PRIVATE DMCF_BINARY="$<TARGET_FILE:dmcf>")
+add_dependencies(test_models dmcf)

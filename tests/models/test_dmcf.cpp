@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "config/config.h"
 #include "models/dmcf.h"
 #include "models/tf_checkpoint.h"
 #include "support/naive_ops.h"
@@ -21,34 +22,12 @@ int64_t parameter_count(torch::nn::Module& m) {
   return n;
 }
 
-dmcf::DmcfOptions water_ramps() {
-  dmcf::DmcfOptions o;
-  o.layer_channels = {{8}, {16, 8, 4}, {32, 16, 8}, {32, 16, 8}, {32}};
-  o.strides = {1, 2, 4};
-  o.particle_radii = {0.02, 0.04, 0.08};
-  o.voxel_size = {0.01, 0.01, 0};
-  o.out_scale = {1e-4, 1e-4, 0};
-  o.use_acc = false;
-  o.gravity_transform = false;
-  return o;
+// The reference hyperparameters as the shipped configs state them.
+dmcf::DmcfOptions reference(const std::string& name) {
+  return dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/" + name + ".yaml").model.dmcf;
 }
 
-dmcf::DmcfOptions liquid3d() {
-  dmcf::DmcfOptions o;
-  o.dim = 3;
-  o.layer_channels = {{8}, {16, 8, 4}, {32, 16, 8}, {32}};
-  o.out_channels = 3;
-  o.conv_kernel = {4, 4, 4};
-  o.ascc_kernel = {6, 6, 6};
-  o.strides = {1, 2, 4};
-  o.particle_radii = {0.1, 0.2, 0.4};
-  o.voxel_size = {0.025, 0.025, 0.025};
-  o.dt = 0.02;
-  o.out_scale = {0.0078125, 0.0078125, 0.0078125};
-  o.use_acc = false;
-  o.gravity_transform = false;
-  return o;
-}
+dmcf::DmcfOptions liquid3d() { return reference("liquid3d"); }
 
 // A block of fluid on a jittered lattice at spacing dx with the given lower-left corner (2D, [n, 2]).
 at::Tensor fluid_block(int64_t nx, int64_t ny, double dx, double x0, double y0) {
@@ -58,13 +37,15 @@ at::Tensor fluid_block(int64_t nx, int64_t ny, double dx, double x0, double y0) 
 
 }  // namespace
 
-TEST_CASE("DMCF: parameter counts equal the reference checkpoints", "[train]") {
-  dmcf::Dmcf wbc(dmcf::DmcfOptions{});
+TEST_CASE("DMCF: parameter counts of the shipped configs equal the reference checkpoints", "[train]") {
+  dmcf::Dmcf wbc(reference("wbc_sph"));
   CHECK(parameter_count(*wbc) == 537376);
-  dmcf::Dmcf ramps(water_ramps());
+  dmcf::Dmcf ramps(reference("water_ramps"));
   CHECK(parameter_count(*ramps) == 469036);
   dmcf::Dmcf liquid(liquid3d());
   CHECK(parameter_count(*liquid) == 275084);
+  dmcf::Dmcf defaults(dmcf::DmcfOptions{});  // the defaults are the WBC-SPH model
+  CHECK(parameter_count(*defaults) == 537376);
 }
 
 TEST_CASE("DMCF: corrections sum to zero over fluid and boundary; no walls conserve momentum", "[train]") {
@@ -204,4 +185,42 @@ TEST_CASE("TF checkpoint: missing variables, wrong shapes and corrupt bytes are 
   CHECK_THROWS_WITH(dmcf::read_tf_checkpoint(dir + "/ckpt"), Catch::Contains("CRC-32C mismatch"));
   CHECK_THROWS_WITH(dmcf::read_tf_checkpoint(dir + "/nothing"), Catch::Contains("cannot open"));
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+// Writes `text` to a config file in the temporary directory and returns its path.
+std::string config_file(const std::string& name, const std::string& text) {
+  const std::string path = std::string(std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("model configs: unknown keys and bad values name the file, line and key", "[train]") {
+  using Catch::Contains;
+  const std::string typo = config_file("dmcf-typo.yaml", "model:\n  name: dmcf\n  layer_chanels: [[8], [16], [32]]\n");
+  CHECK_THROWS_WITH(dmcf::config::load_config(typo),
+                    Contains(typo + ":3: unknown key 'model.layer_chanels'; the nearest valid key is 'layer_channels'"));
+  const std::string bad = config_file("dmcf-bad.yaml", "model:\n  strides: [1, two]\n");
+  CHECK_THROWS_WITH(dmcf::config::load_config(bad), Contains("key 'model.strides[1]': expected an integer >= 1"));
+  const std::string other = config_file("dmcf-other.yaml", "model:\n  name: gns\n");
+  CHECK_THROWS_WITH(dmcf::config::load_config(other), Contains("key 'model.name': expected dmcf"));
+  const std::string top = config_file("dmcf-top.yaml", "modle: {}\n");
+  CHECK_THROWS_WITH(dmcf::config::load_config(top), Contains("unknown key 'modle'; the nearest valid key is 'model'"));
+  CHECK_THROWS_WITH(dmcf::config::load_config("/nonexistent/c.yaml"), Contains("cannot open the config file"));
+}
+
+TEST_CASE("dmcf summary prints the layer table and the parameter count", "[train]") {
+  const std::string cmd = std::string(DMCF_BINARY) + " summary --config " + DMCF_SOURCE_DIR + "/configs/wbc_sph.yaml";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  CHECK(pclose(p) == 0);
+  CHECK(out.find("sym_convs        ascc      32 -> 2") != std::string::npos);
+  CHECK(out.find("\nparameters: 537376\n") != std::string::npos);
+  CHECK(std::system((std::string(DMCF_BINARY) + " summary 2>/dev/null").c_str()) == 2 * 256);  // usage error
 }
