@@ -4,9 +4,10 @@ add_library(dmcf_core STATIC
   modules/neighbors.cpp
   models/dmcf.cpp
   models/tf_checkpoint.cpp
+  models/model_file.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_data dmcf_warnings)
+target_link_libraries(dmcf_core PUBLIC dmcf_ops dmcf_config PRIVATE dmcf_data dmcf_warnings)
 
 add_subdirectory(config)
 add_subdirectory(data)

@@ -6,5 +6,7 @@ add_executable(dmcf
   cmd_convert.cpp
   cmd_generate.cpp
   cmd_summary.cpp
+  cmd_init.cpp
+  cmd_import_tf.cpp
 )
 target_link_libraries(dmcf PRIVATE dmcf_core dmcf_config dmcf_data dmcf_sph dmcf_warnings)

@@ -6,7 +6,7 @@
 
 #include "cli/commands.h"
 #include "config/config.h"
-#include "models/dmcf.h"
+#include "models/model_file.h"
 
 namespace dmcf::cli {
 namespace {
@@ -41,12 +41,7 @@ int cmd_summary(const Args& args) {
     return 2;
   }
   const config::Config c = config::load_config(config);
-  Dmcf model{nullptr};
-  try {
-    model = Dmcf(c.model.dmcf);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(config + ": " + e.what());
-  }
+  Dmcf model = build_model(c);
   const auto& o = c.model.dmcf;
   std::printf("model %s (%s): %dD, %zu scales\n\n", c.model.name.c_str(), config.c_str(), o.dim, o.strides.size());
   std::printf("%-16s %-6s %10s %8s %8s %11s\n", "module", "kind", "in -> out", "kernel", "radius", "parameters");

@@ -19,6 +19,8 @@ int cmd_inspect(const Args& args);
 int cmd_convert(const Args& args);
 int cmd_generate(const Args& args);
 int cmd_summary(const Args& args);
+int cmd_init(const Args& args);
+int cmd_import_tf(const Args& args);
 
 // The table main() dispatches on, in the order `dmcf --help` lists them.
 const std::vector<Command>& commands();

@@ -16,6 +16,8 @@ const std::vector<Command>& commands() {
       {"convert", "convert a data set to gns, dmcf or hdf5", cmd_convert},
       {"generate", "simulate the scenes of a config (configs/data) into a data set with the SPH solver", cmd_generate},
       {"summary", "print the layers and the parameter count of a configured model", cmd_summary},
+      {"init", "write an untrained model file for a config", cmd_init},
+      {"import-tf", "write a model file with the weights of a DMCF TensorFlow checkpoint", cmd_import_tf},
   };
   return table;
 }

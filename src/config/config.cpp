@@ -1,6 +1,7 @@
 #include "config/config.h"
 
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "config/yaml_reader.h"
@@ -37,15 +38,22 @@ void read_dmcf(const YamlReader& r, const YAML::Node& n, DmcfOptions& o) {
 Config load_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open the config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_config(text.str(), path);
+}
+
+Config parse_config(const std::string& text, const std::string& path) {
   YAML::Node root;
   try {
-    root = YAML::Load(in);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   const YamlReader r(path);
   Config c;
   c.file = path;
+  c.text = text;
   r.keys(root, "", {"model"});
   if (!root["model"]) r.fail(root, "model", "missing: a config needs a model section");
   const YAML::Node m = root["model"];

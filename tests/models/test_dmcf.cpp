@@ -5,12 +5,15 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include "config/config.h"
 #include "models/dmcf.h"
+#include "models/model_file.h"
 #include "models/tf_checkpoint.h"
 #include "support/naive_ops.h"
 
@@ -223,4 +226,66 @@ TEST_CASE("dmcf summary prints the layer table and the parameter count", "[train
   CHECK(out.find("sym_convs        ascc      32 -> 2") != std::string::npos);
   CHECK(out.find("\nparameters: 537376\n") != std::string::npos);
   CHECK(std::system((std::string(DMCF_BINARY) + " summary 2>/dev/null").c_str()) == 2 * 256);  // usage error
+}
+
+namespace {
+
+std::string temp_path(const std::string& name) {
+  return std::string(std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") + "/" + name;
+}
+
+// Runs a dmcf command line; returns (exit code, stdout).
+std::pair<int, std::string> run_dmcf(const std::string& args) {
+  FILE* p = popen((std::string(DMCF_BINARY) + " " + args + " 2>/dev/null").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace
+
+TEST_CASE("model files: save and load keep the config and every parameter", "[train]") {
+  at::manual_seed(21);
+  const auto c = dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/water_ramps.yaml");
+  dmcf::Dmcf model = dmcf::build_model(c);
+  const std::string path = temp_path("dmcf-model-test.pt");
+  dmcf::save_model(path, c, *model);
+  const dmcf::LoadedModel loaded = dmcf::load_model(path);
+  CHECK(loaded.config.text == c.text);
+  auto a = model->named_parameters(), b = loaded.model->named_parameters();
+  REQUIRE(a.size() == b.size());
+  for (const auto& p : a) CHECK(at::equal(p.value(), b[p.key()]));
+  CHECK_THROWS_WITH(dmcf::load_model(std::string(DMCF_SOURCE_DIR) + "/configs/wbc_sph.yaml"),
+                    Catch::Contains("not a dmcf model file"));
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("dmcf init and dmcf import-tf write model files", "[train]") {
+  const std::string cfg = std::string(DMCF_SOURCE_DIR) + "/configs/";
+  const std::string a = temp_path("dmcf-init-a.pt"), b = temp_path("dmcf-init-b.pt"), c = temp_path("dmcf-init-c.pt");
+  REQUIRE(run_dmcf("init --config " + cfg + "wbc_sph.yaml --out " + a + " --seed 3").first == 0);
+  REQUIRE(run_dmcf("init --config " + cfg + "wbc_sph.yaml --out " + b + " --seed 3").first == 0);
+  REQUIRE(run_dmcf("init --config " + cfg + "wbc_sph.yaml --out " + c + " --seed 4").first == 0);
+  const auto ka = dmcf::load_model(a).model->named_parameters()["conv2_1to0.kernel"];
+  CHECK(at::equal(ka, dmcf::load_model(b).model->named_parameters()["conv2_1to0.kernel"]));
+  CHECK(!at::equal(ka, dmcf::load_model(c).model->named_parameters()["conv2_1to0.kernel"]));
+
+  const std::string ckpt = std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/dmcf/Liquid3d";
+  const std::string out = temp_path("dmcf-liquid3d.pt");
+  const auto [code, text] = run_dmcf("import-tf --checkpoint " + ckpt + " --config " + cfg + "liquid3d.yaml --out " + out);
+  CHECK(code == 0);
+  CHECK(text.find("assigned 275084 parameters") != std::string::npos);
+  const auto vars = dmcf::read_tf_checkpoint(ckpt + "/ckpt");
+  const auto& sym = vars.at("model/sym_convs/0/kernel").values;
+  CHECK(dmcf::load_model(out).model->named_parameters()["sym_convs.half_kernel"].flatten()[7].item<float>() == sym[7]);
+
+  // A checkpoint of another architecture: exit 1 and no output.
+  const std::string wrong = temp_path("dmcf-wrong.pt");
+  std::filesystem::remove(wrong);
+  CHECK(run_dmcf("import-tf --checkpoint " + ckpt + " --config " + cfg + "wbc_sph.yaml --out " + wrong).first == 1);
+  CHECK(!std::filesystem::exists(wrong));
+  CHECK(run_dmcf("init --config " + cfg + "wbc_sph.yaml").first == 2);  // usage: --out missing
+  for (const auto& f : {a, b, c, out}) std::filesystem::remove(f);
 }

@@ -1,0 +1,57 @@
+#include "models/model_file.h"
+
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+namespace dmcf {
+
+Dmcf build_model(const config::Config& config) {
+  try {
+    return Dmcf(config.model.dmcf);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(config.file + ": " + e.what());
+  }
+}
+
+void save_model(const std::string& path, const config::Config& config, DmcfImpl& model) {
+  const std::string tmp = path + ".partial-" + std::to_string(::getpid());
+  try {
+    torch::serialize::OutputArchive archive;
+    archive.write("dmcf_config", c10::IValue(config.text));
+    model.save(archive);
+    archive.save_to(tmp);
+    std::filesystem::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+}
+
+LoadedModel load_model(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(path + ": not a dmcf model file (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+  }
+  c10::IValue text;
+  if (!archive.try_read("dmcf_config", text) || !text.isString())
+    throw std::runtime_error(path + ": not a dmcf model file (no config inside)");
+  LoadedModel m;
+  m.config = config::parse_config(text.toStringRef(), path + " (its config)");
+  m.model = build_model(m.config);
+  try {
+    m.model->load(archive);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(path + ": the parameters do not match its config (" +
+                             e.msg().substr(0, e.msg().find('\n')) + ")");
+  }
+  return m;
+}
+
+}  // namespace dmcf
