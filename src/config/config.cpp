@@ -1,7 +1,5 @@
 #include "config/config.h"
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "config/yaml_reader.h"
@@ -35,21 +33,10 @@ void read_dmcf(const YamlReader& r, const YAML::Node& n, DmcfOptions& o) {
 
 }  // namespace
 
-Config load_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the config file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_config(text.str(), path);
-}
+Config load_config(const std::string& path) { return parse_config(read_config_file(path), path); }
 
 Config parse_config(const std::string& text, const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = parse_yaml(text, path);
   const YamlReader r(path);
   Config c;
   c.file = path;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace dmcf::config {
@@ -30,6 +32,22 @@ std::string describe(const YAML::Node& n) {
 }
 
 }  // namespace
+
+std::string read_config_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+YAML::Node parse_yaml(const std::string& text, const std::string& file) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+}
 
 void YamlReader::fail(const YAML::Node& n, const std::string& path, const std::string& msg) const {
   const int line = n.IsDefined() && n.Mark().line >= 0 ? n.Mark().line + 1 : 0;

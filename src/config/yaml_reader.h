@@ -10,6 +10,11 @@
 
 namespace dmcf::config {
 
+// The text of a config file; throws "FILE: cannot open the config file".
+std::string read_config_file(const std::string& path);
+// Parses YAML text; throws "FILE:LINE: not valid YAML: ..." (`file` names the text in messages).
+YAML::Node parse_yaml(const std::string& text, const std::string& file);
+
 class YamlReader {
  public:
   explicit YamlReader(std::string file) : file_(std::move(file)) {}

@@ -6,8 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace dmcf::sph {
@@ -215,12 +213,7 @@ Shape random_shape(Rng& rng, const std::array<double, 2>& size, const Scene& s, 
 }  // namespace
 
 GeneratorConfig parse_config(const std::string& yaml, const std::string& file) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = config::parse_yaml(yaml, file);
   const Reader r(file);
   r.keys(root, "", {"name", "dim", "seed", "frames", "frame_dt", "domain", "walls", "connectivity_radius", "solver",
                     "limits", "random", "scenes"});
@@ -249,13 +242,7 @@ GeneratorConfig parse_config(const std::string& yaml, const std::string& file) {
   return c;
 }
 
-GeneratorConfig load_config(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file + ": cannot open the config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), file);
-}
+GeneratorConfig load_config(const std::string& file) { return parse_config(config::read_config_file(file), file); }
 
 std::vector<std::string> split_names(const GeneratorConfig& c) {
   std::vector<std::string> names = {"train", "valid", "test"}, used;
