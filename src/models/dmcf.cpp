@@ -187,8 +187,9 @@ DmcfStep DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& veloci
 
   DmcfStep step;
   // Back to the caller's frame (R is orthogonal) and dimension.
-  step.positions = at::mm(x_new, R).slice(1, 0, o.dim);
-  step.velocities = ((at::mm(x_new, R) - to3(positions)) / o.dt).slice(1, 0, o.dim);
+  const at::Tensor x_out = at::mm(x_new, R);
+  step.positions = x_out.slice(1, 0, o.dim);
+  step.velocities = ((x_out - to3(positions)) / o.dt).slice(1, 0, o.dim);
   step.corrections = at::mm(corrections, R);
   // 9. Fluid neighbours of each fluid particle within r0, itself included.
   const at::Tensor splits = fluid_to_p.row_splits.slice(0, 0, n + 1);

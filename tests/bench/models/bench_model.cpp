@@ -5,14 +5,12 @@
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
-#include <vector>
 
+#include "bench/median_ms.h"
 #include "config/config.h"
 #include "models/model_file.h"
 
@@ -38,16 +36,9 @@ void bench(const char* config, int64_t nx, int64_t ny, double spacing, int steps
       0.1;
   const at::Tensor v = at::randn(x.sizes()) * 0.1, g = at::tensor({0.0f, -9.81f});
   const auto [b, n] = box_walls(1.5, spacing / 2);
-  for (int i = 0; i < 2; ++i) model->forward(x, v, g, b, n);
-  std::vector<double> ms;
-  for (int i = 0; i < steps; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    model->forward(x, v, g, b, n);
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+  const double ms = dmcf::bench::median_ms([&] { model->forward(x, v, g, b, n); }, steps);
   std::printf("| %s | %lld | %lld | %.1f |\n", config, static_cast<long long>(x.size(0)),
-              static_cast<long long>(b.size(0)), ms[ms.size() / 2]);
+              static_cast<long long>(b.size(0)), ms);
 }
 
 }  // namespace

@@ -9,7 +9,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -19,25 +18,14 @@
 
 #include "cpu/neighbor_search.h"
 #include "dmcf/ops.h"
+#include "bench/median_ms.h"
 #include "support/naive_ops.h"
 
 namespace {
 
 int g_reps = 10;
 
-// Median wall time in ms of fn over g_reps runs after two warm-up runs.
-double time_ms(const std::function<void()>& fn) {
-  fn();
-  fn();
-  std::vector<double> t;
-  for (int i = 0; i < g_reps; ++i) {
-    const auto a = std::chrono::steady_clock::now();
-    fn();
-    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
-  }
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
-}
+double time_ms(const std::function<void()>& fn) { return dmcf::bench::median_ms(fn, g_reps); }
 
 // An nx x ny x nz lattice at `spacing` with uniform jitter of +-jitter*spacing per axis.
 at::Tensor jittered_lattice(int64_t nx, int64_t ny, int64_t nz, double spacing, double jitter) {
