@@ -8,5 +8,17 @@ add_executable(dmcf
   cmd_summary.cpp
   cmd_init.cpp
   cmd_import_tf.cpp
+  cmd_train.cpp
+  cmd_rollout.cpp
+  cmd_evaluate.cpp
+  cmd_export.cpp
+  cmd_render.cpp
+  cmd_bench.cpp
 )
 target_link_libraries(dmcf PRIVATE dmcf_core dmcf_config dmcf_data dmcf_sph dmcf_warnings)
+# The libraries of the later areas, as they appear.
+foreach(lib dmcf_metrics dmcf_render dmcf_export dmcf_train dmcf_eval)
+  if(TARGET ${lib})
+    target_link_libraries(dmcf PRIVATE ${lib})
+  endif()
+endforeach()

@@ -1,6 +1,7 @@
 // `dmcf import-tf --checkpoint DIR --config C --out M`: a model file with the weights of a DMCF TensorFlow
 // checkpoint (DIR/ckpt.index and DIR/ckpt.data-00000-of-00001). Every parameter must be matched.
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 
 #include "cli/commands.h"
@@ -30,8 +31,11 @@ int cmd_import_tf(const Args& args) {
     return 2;
   }
   const config::Config c = config::load_config(config);
-  Dmcf model = build_model(c);
-  const int64_t assigned = import_tf_checkpoint(*model, read_tf_checkpoint(dir + "/ckpt"));
+  ModelPtr model = build_model(c);
+  auto* dmcf_model = dynamic_cast<DmcfImpl*>(model.get());
+  if (!dmcf_model)
+    throw std::runtime_error(config + ": model.name is '" + c.model.name + "'; TensorFlow checkpoints import into dmcf models");
+  const int64_t assigned = import_tf_checkpoint(*dmcf_model, read_tf_checkpoint(dir + "/ckpt"));
   save_model(out, c, *model);
   std::printf("assigned %lld parameters; wrote %s\n", static_cast<long long>(assigned), out.c_str());
   return 0;

@@ -38,7 +38,7 @@ int cmd_init(const Args& args) {
   }
   const config::Config c = config::load_config(config);
   torch::manual_seed(static_cast<uint64_t>(seed));
-  Dmcf model = build_model(c);
+  ModelPtr model = build_model(c);
   save_model(out, c, *model);
   std::printf("wrote %s (seed %ld)\n", out.c_str(), seed);
   return 0;

@@ -7,6 +7,7 @@
 #include "cli/commands.h"
 #include "config/config.h"
 #include "models/model_file.h"
+#include "modules/continuous_conv.h"
 
 namespace dmcf::cli {
 namespace {
@@ -41,9 +42,8 @@ int cmd_summary(const Args& args) {
     return 2;
   }
   const config::Config c = config::load_config(config);
-  Dmcf model = build_model(c);
-  const auto& o = c.model.dmcf;
-  std::printf("model %s (%s): %dD, %zu scales\n\n", c.model.name.c_str(), config.c_str(), o.dim, o.strides.size());
+  ModelPtr model = build_model(c);
+  std::printf("model %s (%s): %dD\n\n", c.model.name.c_str(), config.c_str(), model->dim());
   std::printf("%-16s %-6s %10s %8s %8s %11s\n", "module", "kind", "in -> out", "kernel", "radius", "parameters");
   for (const auto& child : model->named_children()) {
     const auto& m = *child.value();

@@ -18,6 +18,12 @@ const std::vector<Command>& commands() {
       {"summary", "print the layers and the parameter count of a configured model", cmd_summary},
       {"init", "write an untrained model file for a config", cmd_init},
       {"import-tf", "write a model file with the weights of a DMCF TensorFlow checkpoint", cmd_import_tf},
+      {"train", "train a model from a config (data, model and train sections)", cmd_train},
+      {"rollout", "roll a model out on a data split into rollout.h5", cmd_rollout},
+      {"evaluate", "roll models out and score them with the paper's metrics", cmd_evaluate},
+      {"export", "write a model as a self-contained TorchScript file", cmd_export},
+      {"render", "draw a rollout as a GIF or PNG (prediction beside ground truth)", cmd_render},
+      {"bench", "ms per frame of a model and of the SPH solver at given sizes", cmd_bench},
   };
   return table;
 }

@@ -106,7 +106,7 @@ DmcfImpl::DmcfImpl(DmcfOptions o) : options(std::move(o)) {
                                                                                   options.ascc_kernel, r0)));
 }
 
-DmcfStep DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
+StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
                            const at::Tensor& boundary, const at::Tensor& boundary_normals) {
   const DmcfOptions& o = options;
   const int64_t n = positions.size(0);
@@ -185,7 +185,7 @@ DmcfStep DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& veloci
   const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
   const at::Tensor x_new = x_star + corrections.slice(0, 0, n);
 
-  DmcfStep step;
+  StepResult step;
   // Back to the caller's frame (R is orthogonal) and dimension.
   const at::Tensor x_out = at::mm(x_new, R);
   step.positions = x_out.slice(1, 0, o.dim);

@@ -12,26 +12,26 @@
 #include <vector>
 
 #include "models/dmcf_options.h"
+#include "models/step_model.h"
 #include "modules/continuous_conv.h"
 
 namespace dmcf {
 
-// What one step returns; positions and velocities in the caller's dimension [N, dim].
-struct DmcfStep {
-  at::Tensor positions;        // [N, dim] x_new
-  at::Tensor velocities;       // [N, dim] (x_new - x) / dt
-  at::Tensor corrections;      // [N + Nb_cropped, 3] the ASCC output times out_scale, boundary rows included
-  at::Tensor fluid_neighbors;  // [N] fluid neighbours within particle_radii[0], self included (for the loss)
-};
-
-class DmcfImpl : public torch::nn::Module {
+class DmcfImpl : public StepModel {
  public:
   explicit DmcfImpl(DmcfOptions options);
 
   // One time step. positions, velocities [N, dim]; gravity [dim]; boundary points and normals [Nb, dim]
   // (Nb may be 0).
-  DmcfStep forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
-                   const at::Tensor& boundary, const at::Tensor& boundary_normals);
+  StepResult forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
+                     const at::Tensor& boundary, const at::Tensor& boundary_normals);
+
+  StepResult step(const SceneState& s) override {
+    return forward(s.positions, s.velocities, s.gravity, s.boundary, s.boundary_normals);
+  }
+  int dim() const override { return options.dim; }
+  double dt() const override { return options.dt; }
+  double radius() const override { return options.particle_radii[0]; }
 
   const DmcfOptions options;
 

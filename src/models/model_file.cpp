@@ -7,17 +7,19 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "models/dmcf.h"
+
 namespace dmcf {
 
-Dmcf build_model(const config::Config& config) {
+ModelPtr build_model(const config::Config& config) {
   try {
-    return Dmcf(config.model.dmcf);
+    return std::make_shared<DmcfImpl>(config.model.dmcf);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(config.file + ": " + e.what());
   }
 }
 
-void save_model(const std::string& path, const config::Config& config, DmcfImpl& model) {
+void save_model(const std::string& path, const config::Config& config, StepModel& model) {
   const std::string tmp = path + ".partial-" + std::to_string(::getpid());
   try {
     torch::serialize::OutputArchive archive;

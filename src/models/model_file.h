@@ -5,20 +5,21 @@
 #include <string>
 
 #include "config/config.h"
-#include "models/dmcf.h"
+#include "models/step_model.h"
 
 namespace dmcf {
 
 struct LoadedModel {
   config::Config config;
-  Dmcf model{nullptr};
+  ModelPtr model;
 };
 
-// The model a config describes, with freshly initialised parameters. Structural errors name the config file.
-Dmcf build_model(const config::Config& config);
+// The model the config's model section names (model.name), with freshly initialised parameters. Structural
+// errors name the config file.
+ModelPtr build_model(const config::Config& config);
 
 // Writes atomically: a temporary file beside `path`, renamed when complete.
-void save_model(const std::string& path, const config::Config& config, DmcfImpl& model);
+void save_model(const std::string& path, const config::Config& config, StepModel& model);
 
 // Errors name the file (not a model file, or a config/parameter mismatch).
 LoadedModel load_model(const std::string& path);

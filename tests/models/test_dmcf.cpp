@@ -65,7 +65,7 @@ TEST_CASE("DMCF: corrections sum to zero over fluid and boundary; no walls conse
   const at::Tensor n = at::stack({at::zeros({20}), at::ones({20})}, 1);
   const at::Tensor gravity = at::tensor({0.3f, -9.81f});
 
-  const dmcf::DmcfStep step = model->forward(x, v, gravity, b, n);
+  const dmcf::StepResult step = model->forward(x, v, gravity, b, n);
   REQUIRE(step.positions.sizes() == x.sizes());
   REQUIRE(step.corrections.size(0) > x.size(0));  // boundary rows are part of the output
   const double total = step.corrections.sum(0).abs().max().item<double>();
@@ -82,7 +82,7 @@ TEST_CASE("DMCF: corrections sum to zero over fluid and boundary; no walls conse
   const at::Tensor none = at::empty({0, 2});
   o.gravity_transform = false;
   dmcf::Dmcf free_model(o);
-  const dmcf::DmcfStep s2 = free_model->forward(drops, dv, at::zeros({2}), none, none);
+  const dmcf::StepResult s2 = free_model->forward(drops, dv, at::zeros({2}), none, none);
   const double before = dv.sum(0).abs().max().item<double>() + 1e-30;
   const double drift = (s2.velocities.sum(0) - dv.sum(0)).abs().max().item<double>();
   const double moved = (s2.velocities - dv).abs().sum().item<double>();
@@ -101,7 +101,7 @@ TEST_CASE("DMCF: with zero output scale a step is advection, in any gravity fram
     torch::NoGradGuard no_grad;
     const at::Tensor x = fluid_block(6, 5, 0.01, 0.4, 0.4), v = at::randn({30, 2});
     const at::Tensor g = at::tensor({4.0f, -7.0f});
-    const dmcf::DmcfStep s = model->forward(x, v, g, at::empty({0, 2}), at::empty({0, 2}));
+    const dmcf::StepResult s = model->forward(x, v, g, at::empty({0, 2}), at::empty({0, 2}));
     const at::Tensor v_star = v + o.dt * g;
     INFO("gravity transform " << transform);
     CHECK((s.positions - (x + o.dt * v_star)).abs().max().item<float>() < 1e-6f);
@@ -126,7 +126,7 @@ TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself
   dmcf::Dmcf model(dmcf::DmcfOptions{});
   torch::NoGradGuard no_grad;
   const at::Tensor x = fluid_block(7, 7, 0.008, 0.5, 0.5), v = at::zeros({49, 2});
-  const dmcf::DmcfStep s = model->forward(x, v, at::tensor({0.0f, -9.81f}), at::empty({0, 2}), at::empty({0, 2}));
+  const dmcf::StepResult s = model->forward(x, v, at::tensor({0.0f, -9.81f}), at::empty({0, 2}), at::empty({0, 2}));
   // Counted after advection, where the step's convolutions see the particles.
   const at::Tensor xs = at::cat({x, at::zeros({49, 1})}, 1) + 0.0025 * (0.0025 * at::tensor({0.0f, -9.81f, 0.0f}));
   const auto nb = dmcf::naive::naive_radius_search(xs, xs, 0.01, false);
@@ -249,7 +249,7 @@ std::pair<int, std::string> run_dmcf(const std::string& args) {
 TEST_CASE("model files: save and load keep the config and every parameter", "[train]") {
   at::manual_seed(21);
   const auto c = dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/water_ramps.yaml");
-  dmcf::Dmcf model = dmcf::build_model(c);
+  const dmcf::ModelPtr model = dmcf::build_model(c);
   const std::string path = temp_path("dmcf-model-test.pt");
   dmcf::save_model(path, c, *model);
   const dmcf::LoadedModel loaded = dmcf::load_model(path);

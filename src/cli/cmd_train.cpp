@@ -1,0 +1,10 @@
+// PLACEHOLDER while being written; replaced by its owner.
+#include <stdexcept>
+
+#include "cli/commands.h"
+
+namespace dmcf::cli {
+
+int cmd_train(const Args&) { throw std::runtime_error("dmcf train: not built yet"); }
+
+}  // namespace dmcf::cli
