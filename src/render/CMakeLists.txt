@@ -1,0 +1,21 @@
+# Rendering: rollout animations (GIF) and frames (PNG), metric plots. Cairo draws, giflib encodes. No torch.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(GIF 5 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+add_library(dmcf_render STATIC
+  canvas.cpp
+  colours.cpp
+  gif_writer.cpp
+  metric_plots.cpp
+  output_file.cpp
+  render_rollout.cpp
+  rollout_file.cpp
+)
+target_include_directories(dmcf_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(dmcf_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+# Cairo is public: the tests read rendered PNGs back with it.
+target_link_libraries(dmcf_render
+  PUBLIC PkgConfig::CAIRO
+  PRIVATE dmcf_data dmcf_warnings GIF::GIF ${HDF5_C_LIBRARIES})

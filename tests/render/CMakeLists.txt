@@ -1,0 +1,12 @@
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(GIF 5 REQUIRED)
+# The CLI source is compiled in so that the tests can check `dmcf render`'s flags and exit codes directly.
+dmcf_add_test(test_render LABEL eval
+  SOURCES test_render.cpp ${PROJECT_SOURCE_DIR}/src/cli/cmd_render.cpp
+  LIBS dmcf_render GIF::GIF ${HDF5_C_LIBRARIES})
+target_include_directories(test_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+
+# Not a test: ms per rendered frame (README figure).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})
+target_include_directories(bench_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -1,0 +1,89 @@
+// ms per rendered frame: a synthetic sloshing block of N particles in a walled box (prediction and a slightly
+// different ground truth), rendered as a GIF and as one PNG frame.
+//   bench_render [--particles N] [--frames T] [--size WxH] [--dim 2|3] [--keep DIR]
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "render/render.h"
+#include "rollout_writer.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+render_test::Traj sloshing(std::size_t n, std::size_t frames, int dim, double dt) {
+  render_test::Traj t;
+  t.N = n, t.T = frames;
+  t.fluid.assign(n, 1);
+  const int side = int(std::ceil(std::sqrt(double(n) / (dim == 3 ? 4 : 1))));  // 3D: four layers deep in z
+  std::vector<float> gt;
+  for (std::size_t f = 0; f < frames; ++f) {
+    const double time = double(f) * dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x0 = 0.2 + 0.01 * double(i % std::size_t(side)), y0 = 0.05 + 0.01 * double(i / std::size_t(side) % std::size_t(side));
+      const double z0 = 0.2 + 0.01 * double(i / std::size_t(side * side));
+      for (int truth = 0; truth < 2; ++truth) {
+        const double w = truth ? 4.2 : 4.0, a = 0.15 * (y0 + 0.2);
+        const float p[3] = {float(x0 + a * std::sin(w * time + 3 * y0)), float(y0 + 0.5 * a * std::sin(w * time + 5 * x0) + 0.1), float(z0)};
+        (truth ? gt : t.position).insert((truth ? gt : t.position).end(), p, p + dim);
+      }
+    }
+  }
+  t.ground_truth = gt;
+  for (int i = 0; i <= 160; ++i) {  // floor and the two side walls of a 1.6 x 0.8 box
+    const float pts[3][2] = {{0.01f * i, 0.f}, {0.f, 0.005f * i}, {1.6f, 0.005f * i}};
+    for (const auto& p : pts) {
+      t.boundary.insert(t.boundary.end(), p, p + 2);
+      if (dim == 3) t.boundary.push_back(0.2f);
+    }
+  }
+  return t;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::size_t n = 2000, frames = 101;
+  int width = 640, height = 320, dim = 2;
+  std::string keep;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--particles") n = std::stoul(v);
+    else if (a == "--frames") frames = std::stoul(v);
+    else if (a == "--dim") dim = std::stoi(v);
+    else if (a == "--keep") keep = v;
+    else if (a == "--size") width = std::stoi(v), height = std::stoi(v.substr(v.find('x') + 1));
+    else return std::fprintf(stderr, "unknown option %s\n", a.c_str()), 2;
+  }
+  const fs::path dir = keep.empty() ? fs::temp_directory_path() / ("dmcf-bench-render-" + std::to_string(::getpid())) : fs::path(keep);
+  fs::create_directories(dir);
+  const double dt = 0.02;
+  render_test::write_rollout((dir / "rollout.h5").string(), dt, dim, {sloshing(n, frames, dim, dt)});
+
+  dmcf::render::RenderOptions o;
+  o.rollout_path = (dir / "rollout.h5").string();
+  o.width = width, o.height = height;
+  o.out_path = (dir / "rollout.gif").string();
+  auto t0 = std::chrono::steady_clock::now();
+  const auto r = dmcf::render::render_rollout(o);
+  const double gif_s = seconds_since(t0);
+  o.out_path = (dir / "rollout.png").string();
+  t0 = std::chrono::steady_clock::now();
+  dmcf::render::render_rollout(o);
+  const double png_s = seconds_since(t0);
+  std::printf("N=%zu dim=%d %dx%d: GIF %zu frames in %.2f s = %.1f ms/frame (%.1f MB); PNG of one frame %.1f ms\n", n,
+              dim, width, height, r.frames.size(), gif_s, 1e3 * gif_s / double(r.frames.size()),
+              double(fs::file_size(dir / "rollout.gif")) / 1e6, 1e3 * png_s);
+  if (keep.empty()) fs::remove_all(dir);
+  return 0;
+}
