@@ -23,7 +23,7 @@ const char* const kUsage =
     "  --fps F           GIF frame rate, default real time (1 / (dt * stride)); clamped to 1..50\n"
     "  --every K         draw every K-th frame (GIF), default 1\n"
     "  --max-frames M    at most M frames (GIF; the stride grows), default 200\n"
-    "  --frame T         the frame of a PNG, default the last\n"
+    "  --frame T         the frame of a PNG (only with .png), default the last\n"
     "  --speed-max V     top of the speed colour scale, default the largest fluid speed of the ground truth\n"
     "  --radius R        particle radius in world units, default half the median particle spacing\n"
     "Particles are coloured by speed |x_t - x_(t-1)| / dt; non-fluid particles and walls are grey. 3D rollouts\n"

@@ -286,6 +286,8 @@ void check_options(const RenderOptions& o) {
   if (o.width < 64 || o.height < 48 || o.width > 8192 || o.height > 8192)
     throw std::runtime_error("size: expected 64..8192 x 48..8192 pixels, found " + std::to_string(o.width) + "x" +
                              std::to_string(o.height));
+  if (ext == ".gif" && o.frame != -1)
+    throw std::runtime_error("frame: one frame is drawn only into a .png, found output '" + o.out_path + "'");
   if (o.every < 1) throw std::runtime_error("every: expected >= 1, found " + std::to_string(o.every));
   if (o.max_frames < 1) throw std::runtime_error("max-frames: expected >= 1, found " + std::to_string(o.max_frames));
   if (!(o.fps >= 0) || !std::isfinite(o.fps)) throw std::runtime_error("fps: expected a positive number");

@@ -370,6 +370,7 @@ TEST_CASE("bad inputs name what is wrong and leave no output", "[eval]") {
   CHECK_THAT(render("absent.h5", "a.gif", none), Catch::Contains("absent.h5") && Catch::Contains("no such file"));
   CHECK_THAT(render("r.h5", "a.png", [](RenderOptions& o) { o.frame = 3; }),
              Catch::Contains("frame") && Catch::Contains("0..2") && Catch::Contains("found 3"));
+  CHECK_THAT(render("r.h5", "a.gif", [](RenderOptions& o) { o.frame = 1; }), Catch::Contains("frame") && Catch::Contains(".png"));
   CHECK_THAT(render("r.h5", "nodir/a.gif", none), Catch::Contains("nodir") && Catch::Contains("does not exist"));
   CHECK(dir.entries() == inputs);
 
