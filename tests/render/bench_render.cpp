@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <string>
 
@@ -46,9 +47,13 @@ render_test::Traj sloshing(std::size_t n, std::size_t frames, int dim, double dt
   return t;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+// Wall and CPU seconds: on a shared machine the CPU time is the steadier figure (rendering is single-threaded).
+struct Timer {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  std::clock_t cpu = std::clock();
+  double wall_s() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count(); }
+  double cpu_s() const { return double(std::clock() - cpu) / CLOCKS_PER_SEC; }
+};
 
 }  // namespace
 
@@ -74,16 +79,18 @@ int main(int argc, char** argv) {
   o.rollout_path = (dir / "rollout.h5").string();
   o.width = width, o.height = height;
   o.out_path = (dir / "rollout.gif").string();
-  auto t0 = std::chrono::steady_clock::now();
+  const Timer gif;
   const auto r = dmcf::render::render_rollout(o);
-  const double gif_s = seconds_since(t0);
+  const double gif_wall = gif.wall_s(), gif_cpu = gif.cpu_s();
   o.out_path = (dir / "rollout.png").string();
-  t0 = std::chrono::steady_clock::now();
+  const Timer png;
   dmcf::render::render_rollout(o);
-  const double png_s = seconds_since(t0);
-  std::printf("N=%zu dim=%d %dx%d: GIF %zu frames in %.2f s = %.1f ms/frame (%.1f MB); PNG of one frame %.1f ms\n", n,
-              dim, width, height, r.frames.size(), gif_s, 1e3 * gif_s / double(r.frames.size()),
-              double(fs::file_size(dir / "rollout.gif")) / 1e6, 1e3 * png_s);
+  const double png_wall = png.wall_s(), png_cpu = png.cpu_s();
+  const double k = 1e3 / double(r.frames.size());
+  std::printf("N=%zu dim=%d %dx%d: GIF of %zu frames (%.1f MB): %.1f ms/frame wall, %.1f ms/frame CPU; "
+              "PNG of one frame: %.1f ms wall, %.1f ms CPU\n",
+              n, dim, width, height, r.frames.size(), double(fs::file_size(dir / "rollout.gif")) / 1e6, k * gif_wall,
+              k * gif_cpu, 1e3 * png_wall, 1e3 * png_cpu);
   if (keep.empty()) fs::remove_all(dir);
   return 0;
 }
