@@ -47,9 +47,12 @@ double mse(Points pred, Points gt);
 //   points, and each block is solved exactly; then `refine_passes` passes regroup the matched pairs into new
 //   blocks (the bisection on pair midpoints in rotated frames) and re-solve each block exactly. The result is
 //   the cost of a valid assignment, so never below the exact value, and it does not grow from pass to pass.
-//   Measured relative error against the exact value with the defaults (2D, fluid-like lattice gt):
-//   n = 2,000: 0 (noise 0.3 h), 0.9 % (2 h), 0.04 % (unrelated); n = 3,000: 0.6 % (1 h); n = 8,000: 0.8 %
-//   (0.5 h and 2 h). block_size 512: 1.2-1.3 %. The [eval] test asserts <= 2 % (defaults) and <= 5 % (512).
+//   Measured relative error against the exact value with the defaults (2D, fluid-like lattice gt with
+//   spacing h, pred = gt + Gaussian noise; `test_metrics "[.bench]"`): n = 2,500: 0 (0.1 h), 0.07 % (0.5 h),
+//   0.8 % (1 h), 0.2 % (3 h), 0.5 % (unrelated sets); n = 6,000: 1.3 % (0.5 h), 0.7 % (1 h), 0.6 % (3 h),
+//   2.7 % (unrelated) and 12 % for noise 0.1 h, where the exact value is tiny (absolute excess 0.015 h: the
+//   block cuts force a few mismatches of about one spacing). The [eval] test asserts <= 2 % with the defaults
+//   and <= 5 % with block_size 512 at n = 2,000 (noise 0.3 h and 1 h).
 struct EmdOptions {
   int64_t exact_max_n = 2500;
   int64_t block_size = 1024;

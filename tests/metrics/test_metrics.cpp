@@ -322,8 +322,10 @@ TEST_CASE("metric timings and EMD approximation error", "[.bench]") {
     std::printf("  mean_distance %9.4f s\n", seconds([&] { v = mean_distance(p, g); }));
     std::printf("  mse           %9.4f s\n", seconds([&] { v = mse(p, g); }));
     EmdResult e;
-    std::printf("  emd (default) %9.4f s  exact=%d value=%.6g\n", seconds([&] { e = emd(p, g); }), int(e.exact), e.value);
-    std::printf("  sinkhorn      %9.4f s  value=%.6g\n", seconds([&] { v = sinkhorn(p, g); }), v);
+    const double t_emd = seconds([&] { e = emd(p, g); });
+    std::printf("  emd (default) %9.4f s  exact=%d value=%.6g\n", t_emd, int(e.exact), e.value);
+    const double t_sinkhorn = seconds([&] { v = sinkhorn(p, g); });
+    std::printf("  sinkhorn      %9.4f s  value=%.6g\n", t_sinkhorn, v);
     std::printf("  chamfer       %9.4f s\n", seconds([&] { v = chamfer(p, g).value; }));
     std::printf("  vel_kl        %9.4f s\n", seconds([&] { v = vel_kl(p, g); }));
     std::printf("  max_density   %9.4f s\n", seconds([&] { v = max_density_error(p, g, view(bnd, 2), 2.5 * h); }));
