@@ -1,6 +1,7 @@
 // Rendering: pixels of a hand-made rollout against the colour map, the GIF block structure, metric plots and
 // the errors (with no output left behind).
 #include <cairo.h>
+#include <fontconfig/fontconfig.h>
 #include <gif_lib.h>
 #include <unistd.h>
 
@@ -23,6 +24,15 @@ using namespace dmcf::render;
 using namespace render_test;
 
 namespace {
+
+// Cairo keeps fonts (and fontconfig patterns) cached for the process; release them at exit so that the
+// Sanitize build's leak checker sees only our own allocations.
+struct ReleaseFontCaches {
+  ~ReleaseFontCaches() {
+    cairo_debug_reset_static_data();
+    FcFini();
+  }
+} release_font_caches;
 
 // A fresh, empty directory per test case.
 struct TempDir {
