@@ -1,11 +1,10 @@
 // render_rollout: reads the trajectory twice, frame by frame (bounds and colour scale, then drawing), so memory
 // stays at a few frames whatever the rollout's length.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <numeric>
+#include <memory>
 #include <stdexcept>
 #include <unordered_map>
 
