@@ -3,6 +3,9 @@ add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp
   models/dmcf.cpp
+  models/cconv.cpp
+  models/pointnet.cpp
+  models/gns.cpp
   models/tf_checkpoint.cpp
   models/model_file.cpp
 )

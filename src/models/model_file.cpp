@@ -7,13 +7,21 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "models/cconv.h"
 #include "models/dmcf.h"
+#include "models/gns.h"
+#include "models/pointnet.h"
 
 namespace dmcf {
 
 ModelPtr build_model(const config::Config& config) {
+  const config::ModelConfig& m = config.model;
   try {
-    return std::make_shared<DmcfImpl>(config.model.dmcf);
+    if (m.name == "cconv") return std::make_shared<CconvImpl>(m.cconv);
+    if (m.name == "pointnet") return std::make_shared<PointnetImpl>(m.pointnet);
+    if (m.name == "gns") return std::make_shared<GnsImpl>(m.gns);
+    if (m.name == "dmcf") return std::make_shared<DmcfImpl>(m.dmcf);
+    throw std::invalid_argument("model.name: expected one of dmcf, cconv, pointnet, gns, got '" + m.name + "'");
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(config.file + ": " + e.what());
   }
