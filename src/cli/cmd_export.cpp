@@ -1,10 +1,45 @@
-// PLACEHOLDER while being written; replaced by its owner.
-#include <stdexcept>
+// `dmcf export --model M --out model.pt`: a dmcf model file as a self-contained TorchScript module
+// (src/export/export.h).
+#include <cstdio>
+#include <filesystem>
+#include <string>
 
 #include "cli/commands.h"
+#include "export/export.h"
+#include "models/model_file.h"
 
 namespace dmcf::cli {
 
-int cmd_export(const Args&) { throw std::runtime_error("dmcf export: not built yet"); }
+int cmd_export(const Args& args) {
+  const char* usage =
+      "usage: dmcf export --model M --out model.pt\n"
+      "  writes forward(pos, vel, box, box_normals, gravity) -> (pos_next, vel_next) as TorchScript; load it\n"
+      "  with torch::jit::load / torch.jit.load after loading libdmcf_ops.so\n";
+  std::string model, out;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const bool value = i + 1 < args.size();
+    if (args[i] == "--model" && value) model = args[++i];
+    else if (args[i] == "--out" && value) out = args[++i];
+    else if (args[i] == "--help" || args[i] == "-h") {
+      std::printf("%s", usage);
+      return 0;
+    } else {
+      std::fprintf(stderr, "dmcf export: unexpected argument '%s'\n%s", args[i].c_str(), usage);
+      return 2;
+    }
+  }
+  if (model.empty() || out.empty()) {
+    std::fprintf(stderr, "dmcf export: --model and --out are required\n%s", usage);
+    return 2;
+  }
+  if (!std::filesystem::is_regular_file(model)) {
+    std::fprintf(stderr, "dmcf export: --model %s: no such model file\n", model.c_str());
+    return 1;
+  }
+  const LoadedModel loaded = load_model(model);
+  export_torchscript(loaded, out);
+  std::printf("wrote %s (TorchScript step of %s, dim %d)\n", out.c_str(), model.c_str(), loaded.model->dim());
+  return 0;
+}
 
 }  // namespace dmcf::cli
