@@ -1,11 +1,14 @@
 // The baselines (cconv, pointnet, gns): built from the shipped configs with parameter counts computed by
 // hand from the layer shapes, one step on a tiny scene (shapes, finite values, the fluid-neighbour counts),
 // the integration formulas with a zeroed output layer, gradients to every parameter, CConv's lack of
-// momentum conservation next to DMCF's, and the config errors of the model section.
+// momentum conservation next to DMCF's, model files, and the config errors of the model section.
 #include <ATen/ATen.h>
-#include <torch/torch.h>
-
 #include <catch2/catch.hpp>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "config/config.h"
@@ -217,6 +220,24 @@ TEST_CASE("GNS: with a zero decoder output the step is x_t + (x_t - x_{t-1}) + a
   dmcf::Gns shifted(o);
   zero_parameters(*shifted, {"decoder.4.weight", "decoder.4.bias"});
   CHECK(at::allclose(shifted->step(s).positions, constant_velocity + at::tensor({1e-4f, -2e-4f}), 0, 1e-7));
+}
+
+TEST_CASE("Baselines: a model file restores the model and its step", "[train]") {
+  at::manual_seed(9);
+  const dmcf::SceneState s = tiny_scene();
+  torch::NoGradGuard no_grad;
+  for (const char* name : {"cconv_wbc_sph", "pointnet_wbc_sph", "gns_wbc_sph"}) {
+    INFO(name);
+    const dmcf::config::Config c = shipped(name);
+    auto model = dmcf::build_model(c);
+    const std::string path = std::string(std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") + "/dmcf-baseline-" +
+                             name + "-" + std::to_string(::getpid()) + ".pt";
+    dmcf::save_model(path, c, *model);
+    const dmcf::LoadedModel loaded = dmcf::load_model(path);
+    std::remove(path.c_str());
+    CHECK(loaded.config.model.name == c.model.name);
+    CHECK(at::equal(loaded.model->step(s).positions, model->step(s).positions));
+  }
 }
 
 TEST_CASE("Baselines: gradients reach every parameter", "[train]") {
