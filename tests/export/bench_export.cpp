@@ -1,6 +1,7 @@
 // ms per step of an exported DMCF model (TorchScript, torch::jit::load) against the native step in the same
 // run: the WaterRamps config with random weights on bench_model's scene (48 x 48 fluid particles at 0.01 in
-// a walled box [0, 1.5]^2, one layer of boundary samples at 0.005), median of repeated steps after warm-up.
+// a walled box [0, 1.5]^2, one layer of boundary samples at 0.005), median of repeated steps after three
+// warm-up steps, the two steps interleaved.
 //
 //   build/bin/bench_export [--threads N] [--steps S]
 #include <ATen/Parallel.h>
@@ -8,13 +9,15 @@
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <functional>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <string>
 
-#include "bench/median_ms.h"
 #include "config/config.h"
 #include "export/export.h"
 #include "models/model_file.h"
@@ -30,6 +33,11 @@ std::pair<at::Tensor, at::Tensor> box_walls(double size, double spacing) {
   const at::Tensor normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1),
                                       at::stack({lo + 1, lo}, 1), at::stack({lo - 1, lo}, 1)});
   return {points, normals};
+}
+
+double median(std::vector<double> t) {
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
 }
 
 }  // namespace
@@ -65,8 +73,19 @@ int main(int argc, char** argv) {
   const auto [b, n] = box_walls(1.5, 0.005);
   const std::vector<c10::IValue> inputs = {x, v, b, n, g};
 
-  const double native_ms = dmcf::bench::median_ms([&] { native.model->step({x, v, {}, g, b, n}); }, steps);
-  const double script_ms = dmcf::bench::median_ms([&] { exported.forward(inputs); }, steps);
+  // Interleaved, so that load from other processes on a shared machine affects both alike.
+  std::vector<double> native_t, script_t;
+  const auto time_ms = [](const std::function<void()>& fn) {
+    const auto a = std::chrono::steady_clock::now();
+    fn();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+  };
+  for (int i = -3; i < steps; ++i) {
+    const double tn = time_ms([&] { native.model->step({x, v, {}, g, b, n}); });
+    const double ts = time_ms([&] { exported.forward(inputs); });
+    if (i >= 0) native_t.push_back(tn), script_t.push_back(ts);
+  }
+  const double native_ms = median(native_t), script_ms = median(script_t);
   const auto out = exported.forward(inputs).toTuple();
   const at::Tensor ref = native.model->step({x, v, {}, g, b, n}).positions;
   const double diff = (out->elements()[0].toTensor() - ref).abs().max().item<double>() / ref.abs().max().item<double>();
