@@ -38,7 +38,8 @@ struct TrainConfig {
   int64_t time_blend = 200;          // iterations over which newly added window steps fade in
   Schedule wmax{{0, 5, 10, 20}, {10000, 20000, 30000}};  // pre-rollout steps W ~ U{0..Wmax}
   double max_density_error = 0.2;    // early stop of the pre-rollout
-  std::optional<double> noise_std;   // input position jitter; unset: 0.1 * the model's finest radius
+  std::optional<double> noise_std;   // input position jitter (std per axis); unset: 0.05 * the model's
+                                     // finest radius (WBC-SPH: 5e-4 = 0.1 particle radius)
   bool rotation_augmentation = false;  // random rotation about the gravity axis (y)
   double loss_fac = 1000, loss_gamma = 0.5, loss_neighbor_scale = 0.0625;
   int64_t checkpoint_every = 1000;

@@ -3,16 +3,18 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <utility>
 
 namespace dmcf::data {
 
-Progress::Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+Progress::Progress(bool enabled, Unit unit, std::string item)
+    : enabled_(enabled), unit_(unit), item_(std::move(item)), start_(Clock::now()), last_(start_) {}
 
 Progress::~Progress() { finish(); }
 
 bool Progress::stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
 
-void Progress::update(const std::string& label, std::uint64_t done, std::uint64_t total) {
+void Progress::update(const std::string& label, std::uint64_t done, std::uint64_t total, const std::string& status) {
   if (!enabled_) return;
   const auto now = Clock::now();
   if (label != label_) {
@@ -30,8 +32,15 @@ void Progress::update(const std::string& label, std::uint64_t done, std::uint64_
   const int filled = int(frac * 20 + 0.5);
   for (int i = 0; i < 20; ++i) bar[i] = i < filled ? '#' : '.';
   bar[20] = '\0';
-  std::fprintf(stderr, "\r%-6s [%s] %5.1f%% %8.1f MB %7.1f MB/s ETA %4.0f s ", label.c_str(), bar, 100 * frac,
-               double(done) / 1e6, rate / 1e6, eta);
+  char count[64];
+  if (unit_ == Unit::bytes)
+    std::snprintf(count, sizeof count, "%8.1f MB %7.1f MB/s", double(done) / 1e6, rate / 1e6);
+  else
+    std::snprintf(count, sizeof count, "%llu/%llu %6.2f %s/s", static_cast<unsigned long long>(done),
+                  static_cast<unsigned long long>(total), rate, item_.c_str());
+  const long e = long(eta + 0.5);
+  std::fprintf(stderr, "\r\033[K%-6s [%s] %5.1f%% %s ETA %ld:%02ld:%02ld %s", label.c_str(), bar, 100 * frac, count,
+               e / 3600, e / 60 % 60, e % 60, status.c_str());
   std::fflush(stderr);
   drawn_ = true;
 }

@@ -1,5 +1,5 @@
-// A progress line on stderr (bar, bytes, rate, ETA), drawn only when stderr is a terminal so that logs and
-// pipes stay clean.
+// A progress line on stderr (bar, count, rate, ETA, and a status text), drawn only when stderr is a terminal
+// so that logs and pipes stay clean. Counts are bytes (shown in MB) or items (frames, iterations).
 #pragma once
 
 #include <chrono>
@@ -10,10 +10,11 @@ namespace dmcf::data {
 
 class Progress {
  public:
-  explicit Progress(bool enabled);
+  enum class Unit { bytes, items };
+  explicit Progress(bool enabled, Unit unit = Unit::bytes, std::string item = "it");
   ~Progress();
   // Redraws at most ten times a second.
-  void update(const std::string& label, std::uint64_t done, std::uint64_t total);
+  void update(const std::string& label, std::uint64_t done, std::uint64_t total, const std::string& status = "");
   // Clears the line.
   void finish();
 
@@ -22,7 +23,8 @@ class Progress {
  private:
   using Clock = std::chrono::steady_clock;
   bool enabled_, drawn_ = false;
-  std::string label_;
+  Unit unit_;
+  std::string item_, label_;
   Clock::time_point start_, last_;
 };
 

@@ -208,8 +208,8 @@ TEST_CASE("model configs: unknown keys and bad values name the file, line and ke
                     Contains(typo + ":3: unknown key 'model.layer_chanels'; the nearest valid key is 'layer_channels'"));
   const std::string bad = config_file("dmcf-bad.yaml", "model:\n  strides: [1, two]\n");
   CHECK_THROWS_WITH(dmcf::config::load_config(bad), Contains("key 'model.strides[1]': expected an integer >= 1"));
-  const std::string other = config_file("dmcf-other.yaml", "model:\n  name: gns\n");
-  CHECK_THROWS_WITH(dmcf::config::load_config(other), Contains("key 'model.name': expected dmcf"));
+  const std::string other = config_file("dmcf-other.yaml", "model:\n  name: gnn\n");
+  CHECK_THROWS_WITH(dmcf::config::load_config(other), Contains("key 'model.name': expected one of dmcf, cconv, pointnet, gns"));
   const std::string top = config_file("dmcf-top.yaml", "modle: {}\n");
   CHECK_THROWS_WITH(dmcf::config::load_config(top), Contains("unknown key 'modle'; the nearest valid key is 'model'"));
   CHECK_THROWS_WITH(dmcf::config::load_config("/nonexistent/c.yaml"), Contains("cannot open the config file"));

@@ -1,0 +1,142 @@
+#include "scene/scene.h"
+
+#include <ATen/ATen.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "data/formats.h"
+
+namespace dmcf::scene {
+namespace {
+
+at::Tensor from_floats(const std::vector<float>& v, std::vector<int64_t> shape) {
+  return at::from_blob(const_cast<float*>(v.data()), shape, at::kFloat).clone();
+}
+
+}  // namespace
+
+SceneState Scene::state(int64_t t, int input_frames) const {
+  SceneState s;
+  s.positions = positions[t];
+  s.velocities = velocities[t];
+  if (input_frames > 1) s.previous = positions.slice(0, t - input_frames + 1, t);
+  s.gravity = gravity;
+  s.boundary = boundary;
+  s.boundary_normals = boundary_normals;
+  return s;
+}
+
+Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std::string& name,
+                 const SceneOptions& options) {
+  const auto fail = [&](const std::string& what) { throw std::runtime_error(name + ": " + what); };
+  if (t.frames < 2) fail("expected at least 2 frames, found " + std::to_string(t.frames));
+  // The DMCF view: fluid particles, and static non-fluid particles as boundary samples with estimated normals.
+  data::Trajectory f;
+  try {
+    f = data::to_dmcf_trajectory(t, md, data::WriteOptions{});
+  } catch (const std::runtime_error& e) {
+    fail(e.what());
+  }
+  if (!(f.dt > 0)) fail("the data set states no time step (dt)");
+  if (f.particles == 0) fail("no fluid particles (check the data set's particle roles)");
+  const int64_t T = t.frames, n = f.particles;
+  int64_t dim = t.dim;
+  if (options.dim == 2 && t.dim == 3) {  // planar data stored in 3D: drop z when it is 0 everywhere
+    const auto flat = [](const std::vector<float>& v) {
+      for (std::size_t k = 2; k < v.size(); k += 3)
+        if (v[k] != 0) return false;
+      return true;
+    };
+    if (!flat(f.position) || !flat(f.boundary_position) || !flat(f.velocity))
+      fail("a 2D model needs planar data; this 3D trajectory has z != 0");
+    const auto planar = [](std::vector<float>& v) {
+      std::size_t o = 0;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (k % 3 != 2) v[o++] = v[k];
+      v.resize(o);
+    };
+    for (auto* v : {&f.position, &f.velocity, &f.boundary_position, &f.boundary_normal, &f.gravity}) planar(*v);
+    dim = 2;
+  }
+
+  Scene s;
+  s.name = name;
+  s.dim = int(dim);
+  s.dt = f.dt;
+  s.positions = from_floats(f.position, {T, n, dim});
+  if (!t.velocity.empty()) {
+    s.velocities = from_floats(f.velocity, {T, n, dim});
+  } else {  // backward differences: the velocity that brought the particles to frame t
+    s.velocities = at::zeros({T, n, dim}, at::kFloat);
+    s.velocities.slice(0, 1) = (s.positions.slice(0, 1) - s.positions.slice(0, 0, T - 1)) / f.dt;
+    s.first_frame = 1;
+  }
+  const int64_t nb = f.boundary_points();
+  s.boundary = nb ? from_floats(f.boundary_position, {nb, dim}) : at::zeros({0, dim}, at::kFloat);
+  s.boundary_normals = nb ? from_floats(f.boundary_normal, {nb, dim}) : at::zeros({0, dim}, at::kFloat);
+
+  std::vector<double> g;
+  if (!f.gravity.empty()) g.assign(f.gravity.begin(), f.gravity.end());
+  else if (!options.gravity.empty()) g = options.gravity;
+  else {
+    g.assign(std::size_t(dim), 0.0);
+    g[1] = -9.81;
+  }
+  if (int64_t(g.size()) != dim)
+    fail("gravity: expected " + std::to_string(dim) + " components, found " + std::to_string(g.size()));
+  s.gravity = at::tensor(g, at::kDouble).to(at::kFloat);
+
+  std::vector<int64_t> fluid;
+  for (int64_t i = 0; i < t.particles; ++i) {
+    const auto it = md.roles.find(t.particle_type[std::size_t(i)]);
+    if (it != md.roles.end() && it->second == data::Role::fluid) fluid.push_back(i);
+  }
+  s.fluid_index = at::tensor(fluid, at::kLong);
+  s.particle_type = at::tensor(t.particle_type, at::kLong);
+  s.all_positions = from_floats(t.position, {T, t.particles, t.dim}).slice(2, 0, dim).contiguous();
+  return s;
+}
+
+std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split, const SceneOptions& options,
+                              double fraction) {
+  const data::Split* found = nullptr;
+  std::string names;
+  for (const auto& sp : ds.splits) {
+    if (sp.name == split) found = &sp;
+    names += (names.empty() ? "" : ", ") + sp.name;
+  }
+  if (!found) throw std::runtime_error(ds.path + ": no split '" + split + "' (it has: " + names + ")");
+  std::vector<Scene> scenes;
+  auto reader = ds.open(*found);
+  data::Trajectory t;
+  for (int64_t k = 0; reader->next(t); ++k) {
+    char id[24];
+    std::snprintf(id, sizeof id, "%05lld", static_cast<long long>(k));
+    scenes.push_back(make_scene(t, ds.metadata, split + "/" + id, options));
+  }
+  if (scenes.empty()) throw std::runtime_error(ds.path + ": split '" + split + "' has no trajectories");
+  const auto keep = std::max<std::size_t>(1, std::size_t(std::ceil(fraction * double(scenes.size()) - 1e-9)));
+  scenes.resize(std::min(keep, scenes.size()));
+  return scenes;
+}
+
+void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name) {
+  if (model.dim() != scene.dim)
+    throw std::runtime_error(model_name + " is a " + std::to_string(model.dim()) + "D model; " + scene.name + " is " +
+                             std::to_string(scene.dim) + "D");
+  if (std::abs(model.dt() - scene.dt) > 1e-6 * scene.dt)
+    throw std::runtime_error(model_name + " steps dt = " + std::to_string(model.dt()) + " s; " + scene.name +
+                             " has frames dt = " + std::to_string(scene.dt) + " s apart");
+}
+
+SceneState advance(const SceneState& state, const StepResult& step) {
+  SceneState next = state;
+  if (state.previous.defined() && state.previous.size(0) > 0)
+    next.previous = at::cat({state.previous.slice(0, 1), state.positions.unsqueeze(0)}, 0);
+  next.positions = step.positions;
+  next.velocities = step.velocities;
+  return next;
+}
+
+}  // namespace dmcf::scene

@@ -1,0 +1,376 @@
+#include "train/trainer.h"
+
+#include <ATen/ATen.h>
+#include <torch/optim/adam.h>
+#include <torch/serialize.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "data/dataset.h"
+#include "data/progress.h"
+#include "models/model_file.h"
+#include "modules/neighbors.h"
+
+namespace fs = std::filesystem;
+
+namespace dmcf::train {
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_signal(int s) { g_signal = s; }
+
+// SIGINT/SIGTERM set a flag that the loop checks after each iteration (a checkpoint is then written).
+struct SignalGuard {
+  using Handler = void (*)(int);
+  Handler old_int, old_term;
+  SignalGuard() : old_int(std::signal(SIGINT, on_signal)), old_term(std::signal(SIGTERM, on_signal)) { g_signal = 0; }
+  ~SignalGuard() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
+
+at::Tensor rotate(const at::Tensor& x, const at::Tensor& rotation) {
+  return rotation.defined() && x.defined() ? at::matmul(x, rotation.t()) : x;
+}
+
+SceneState rotated(SceneState s, const at::Tensor& r) {
+  s.positions = rotate(s.positions, r);
+  s.velocities = rotate(s.velocities, r);
+  s.previous = rotate(s.previous, r);
+  s.gravity = rotate(s.gravity.view({1, -1}), r).view({-1});
+  s.boundary = rotate(s.boundary, r);
+  s.boundary_normals = rotate(s.boundary_normals, r);
+  return s;
+}
+
+// Writes via a temporary file in the same directory, renamed when complete.
+template <typename Write>
+void write_atomically(const fs::path& path, Write&& write) {
+  const fs::path tmp = path.string() + ".partial-" + std::to_string(::getpid());
+  try {
+    write(tmp);
+    fs::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  write_atomically(path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
+  });
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Checkpoints: RUN/checkpoints/iter-00001000.pt with the iteration, the parameters and Adam's state.
+fs::path checkpoint_path(const fs::path& run, int64_t iteration) {
+  char name[32];
+  std::snprintf(name, sizeof name, "iter-%08lld.pt", static_cast<long long>(iteration));
+  return run / "checkpoints" / name;
+}
+
+std::vector<fs::path> checkpoints(const fs::path& run) {
+  std::vector<fs::path> found;
+  if (!fs::is_directory(run / "checkpoints")) return found;
+  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("iter-", 0) == 0 && e.path().extension() == ".pt") found.push_back(e.path());
+  }
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+void save_checkpoint(const fs::path& run, int64_t iteration, StepModel& model, torch::optim::Adam& optimizer,
+                     int64_t keep) {
+  write_atomically(checkpoint_path(run, iteration), [&](const fs::path& tmp) {
+    torch::serialize::OutputArchive archive, params, state;
+    archive.write("iteration", c10::IValue(iteration));
+    model.save(params);
+    optimizer.save(state);
+    archive.write("model", params);
+    archive.write("optimizer", state);
+    archive.save_to(tmp.string());
+  });
+  auto all = checkpoints(run);
+  for (std::size_t k = 0; k + std::size_t(keep) < all.size(); ++k) fs::remove(all[k]);
+}
+
+int64_t load_checkpoint(const fs::path& path, StepModel& model, torch::optim::Adam& optimizer) {
+  torch::serialize::InputArchive archive, params, state;
+  try {
+    archive.load_from(path.string());
+    c10::IValue iteration;
+    archive.read("iteration", iteration);
+    archive.read("model", params);
+    archive.read("optimizer", state);
+    model.load(params);
+    optimizer.load(state);
+    return iteration.toInt();
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(path.string() + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+  }
+}
+
+// The config text without train.iterations: a resumed run may be given more iterations, nothing else new.
+std::string without_iterations(const std::string& text) {
+  YAML::Node root = YAML::Load(text);
+  if (root["train"] && root["train"]["iterations"]) root["train"].remove("iterations");
+  YAML::Emitter out;
+  out << root;
+  return out.c_str();
+}
+
+// Mean distance between rollout and ground truth over the first validation_steps frames, averaged over scenes.
+double validate(StepModel& model, const std::vector<scene::Scene>& scenes, const config::TrainConfig& c) {
+  at::NoGradGuard no_grad;
+  const int h = model.input_frames();
+  double sum = 0;
+  int64_t count = 0;
+  for (std::size_t k = 0; k < scenes.size() && int64_t(k) < c.validation_trajectories; ++k) {
+    const auto& s = scenes[k];
+    const int64_t t0 = std::max<int64_t>(s.first_frame, h - 1);
+    const int64_t steps = std::min(c.validation_steps, s.frames() - 1 - t0);
+    SceneState st = s.state(t0, h);
+    for (int64_t n = 0; n < steps; ++n) {
+      st = scene::advance(st, model.step(st));
+      sum += (st.positions - s.positions[t0 + n + 1]).norm(2, {1}).mean().item<double>();
+      ++count;
+    }
+  }
+  return count ? sum / double(count) : NAN;
+}
+
+bool finite_gradients(StepModel& model) {
+  for (const auto& p : model.parameters())
+    if (p.grad().defined() && !at::isfinite(p.grad()).all().item<bool>()) return false;
+  return true;
+}
+
+}  // namespace
+
+at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& fluid_neighbors,
+                         const config::TrainConfig& c) {
+  const at::Tensor weight = at::exp(-c.loss_neighbor_scale * fluid_neighbors.to(predicted.scalar_type()));
+  const at::Tensor d2 = (truth - predicted).square().sum(1);
+  return c.loss_fac * (weight * at::pow(d2 + 1e-9, c.loss_gamma)).mean();
+}
+
+double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r0) {
+  const auto to3 = [](const at::Tensor& x) {  // the search works in 3D
+    return x.size(1) == 3 ? x : at::cat({x, at::zeros({x.size(0), 3 - x.size(1)}, x.options())}, 1);
+  };
+  const at::Tensor queries = to3(fluid);
+  const at::Tensor points = boundary.size(0) ? at::cat({queries, to3(boundary)}, 0) : queries;
+  const NeighborList nl = find_neighbors(points, queries, r0, Window::Poly6, false);
+  const at::Tensor rows = at::repeat_interleave(nl.row_splits.slice(0, 1) - nl.row_splits.slice(0, 0, -1));
+  const at::Tensor rho = at::zeros({fluid.size(0)}, nl.importance.options()).index_add_(0, rows, nl.importance);
+  return rho.numel() ? rho.max().item<double>() : 0.0;
+}
+
+int64_t pre_rollout(int64_t w, double threshold, const std::function<double()>& step) {
+  double previous = 0;
+  for (int64_t k = 0; k < w; ++k) {
+    const double e = step();
+    if (e > threshold && e > previous) return k + 1;
+    previous = e;
+  }
+  return w;
+}
+
+Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::Scene>& scenes, int64_t wmax, int64_t window,
+                   int input_frames) {
+  const auto lowest = [&](const scene::Scene& s) { return std::max<int64_t>(s.first_frame, input_frames - 1); };
+  std::vector<const scene::Scene*> fit;
+  const scene::Scene* shortest = nullptr;
+  for (const auto& s : scenes) {
+    if (s.frames() - 1 - lowest(s) >= window) fit.push_back(&s);
+    if (!shortest || s.frames() < shortest->frames()) shortest = &s;
+  }
+  if (fit.empty())
+    throw std::runtime_error("no training trajectory is long enough for a window of " + std::to_string(window) +
+                             " steps (" + shortest->name + " has " + std::to_string(shortest->frames()) + " frames)");
+  Sample s;
+  s.scene = fit[std::uniform_int_distribution<std::size_t>(0, fit.size() - 1)(rng)];
+  s.window = window;
+  const int64_t lo = lowest(*s.scene), room = s.scene->frames() - 1 - lo - window;
+  s.pre_steps = std::uniform_int_distribution<int64_t>(0, std::min(wmax, room))(rng);
+  s.start = std::uniform_int_distribution<int64_t>(lo, s.scene->frames() - 1 - window - s.pre_steps)(rng);
+  return s;
+}
+
+WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
+                       const at::Tensor& noise, const config::TrainConfig& c, const at::Tensor& rotation) {
+  const scene::Scene& s = *sample.scene;
+  SceneState st = rotated(s.state(sample.start, model.input_frames()), rotation);
+  if (noise.defined()) st.positions = st.positions + noise;
+  int64_t t = sample.start;
+  WindowLoss out;
+  {
+    at::NoGradGuard no_grad;
+    out.pre_steps = pre_rollout(sample.pre_steps, c.max_density_error, [&] {
+      st = scene::advance(st, model.step(st));
+      ++t;
+      const double truth = max_density(rotate(s.positions[t], rotation), st.boundary, model.radius());
+      return std::abs(1 - max_density(st.positions, st.boundary, model.radius()) / truth);
+    });
+  }
+  for (int64_t n = 0; n < sample.window; ++n) {
+    const StepResult r = model.step(st);
+    const at::Tensor l =
+        weights[std::size_t(n)] * position_loss(r.positions, rotate(s.positions[t + n + 1], rotation), r.fluid_neighbors, c);
+    out.loss = out.loss.defined() ? out.loss + l : l;
+    st = scene::advance(st, r);
+  }
+  return out;
+}
+
+int train(const config::Config& config, const RunOptions& run) {
+  const config::TrainConfig& c = config.train;
+  const fs::path out = run.out;
+  if (config.data.path.empty())
+    throw std::runtime_error(config.file + ": no data set: set data.path in the config or pass --data");
+  torch::manual_seed(static_cast<uint64_t>(c.seed));
+  const ModelPtr model = build_model(config);
+  const data::DataSet ds = data::open_dataset(config.data.path);
+  const scene::SceneOptions scene_options{config.data.gravity, model->dim()};
+  const std::vector<scene::Scene> scenes =
+      scene::load_split(ds, config.data.train_split, scene_options, config.data.train_fraction);
+  std::vector<scene::Scene> valid;
+  const bool has_valid = std::any_of(ds.splits.begin(), ds.splits.end(),
+                                     [&](const auto& s) { return s.name == config.data.valid_split; });
+  if (c.validate_every > 0 && has_valid) valid = scene::load_split(ds, config.data.valid_split, scene_options);
+
+  for (const auto& s : scenes) scene::check_compatible(*model, s, config.file);
+  if (c.rotation_augmentation && model->dim() != 3)
+    throw std::runtime_error(config.file + ": train.rotation_augmentation rotates about the y axis: it needs 3D data");
+  torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(c.lr).eps(c.adam_eps));
+
+  // The run directory: config.yaml (the effective config), metrics.csv, checkpoints/, model.
+  int64_t start = 0;
+  const auto existing = checkpoints(out);
+  if (run.resume) {
+    if (existing.empty()) throw std::runtime_error(out.string() + ": --resume: no checkpoints to resume from");
+    if (without_iterations(read_text(out / "config.yaml")) != without_iterations(config.text))
+      throw std::runtime_error(out.string() + "/config.yaml: --resume: the run was started with another config "
+                               "(only train.iterations may change)");
+    start = load_checkpoint(existing.back(), *model, optimizer);
+  } else if (!existing.empty()) {
+    throw std::runtime_error(out.string() + ": holds checkpoints of an earlier run: pass --resume, or another --out");
+  }
+  fs::create_directories(out / "checkpoints");
+  write_text(out / "config.yaml", config.text);
+
+  // metrics.csv: rows up to the resumed iteration are kept, so the file reads as one uninterrupted run.
+  const std::string header = "iteration,loss,lr,window,wmax,pre_steps,seconds,valid_mean_distance\n";
+  std::string kept = header;
+  if (run.resume) {
+    std::istringstream old(read_text(out / "metrics.csv"));
+    std::string line;
+    std::getline(old, line);
+    while (std::getline(old, line))
+      if (!line.empty() && std::stoll(line) <= start) kept += line + "\n";
+  }
+  write_text(out / "metrics.csv", kept);
+  std::ofstream csv(out / "metrics.csv", std::ios::app);
+
+  const SignalGuard signals;
+  data::Progress bar(run.progress, data::Progress::Unit::items, "it");
+  const double noise_std = c.noise_std.value_or(0.05 * model->radius());
+  const auto t_begin = std::chrono::steady_clock::now();
+  const auto log = [&](const std::string& line) {
+    bar.finish();
+    std::fprintf(stderr, "%s\n", line.c_str());
+  };
+  char buf[256];
+  for (int64_t it = start; it < c.iterations; ++it) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double lr = c.learning_rate(it);
+    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    const std::vector<double> weights = c.step_weights(it);
+    const auto wmax = static_cast<int64_t>(c.wmax.at(it));
+    std::seed_seq seq{static_cast<uint64_t>(c.seed), static_cast<uint64_t>(it)};
+    std::mt19937_64 rng(seq);
+
+    optimizer.zero_grad();
+    double loss = 0, pre_steps = 0;
+    for (int64_t b = 0; b < c.batch_size; ++b) {
+      const Sample sample = draw_sample(rng, scenes, wmax, int64_t(weights.size()), model->input_frames());
+      std::normal_distribution<float> normal(0.f, float(noise_std));
+      at::Tensor noise = at::empty({sample.scene->particles(), sample.scene->dim}, at::kFloat);
+      for (float* p = noise.data_ptr<float>(), *e = p + noise.numel(); p != e; ++p) *p = normal(rng);
+      at::Tensor rotation;
+      if (c.rotation_augmentation) {
+        const double a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);
+        rotation = at::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)},
+                              at::kFloat).view({3, 3});
+      }
+      const WindowLoss wl = window_loss(*model, sample, weights, noise, c, rotation);
+      (wl.loss / double(c.batch_size)).backward();
+      loss += wl.loss.item<double>() / double(c.batch_size);
+      pre_steps += double(wl.pre_steps) / double(c.batch_size);
+    }
+    if (!std::isfinite(loss) || !finite_gradients(*model)) {
+      const auto kept_ckpt = checkpoints(out);
+      log("dmcf train: iteration " + std::to_string(it + 1) + ": the " +
+          (std::isfinite(loss) ? std::string("gradient") : "loss (" + std::to_string(loss) + ")") +
+          " is not finite; stopped. Last good checkpoint: " +
+          (kept_ckpt.empty() ? std::string("none") : kept_ckpt.back().string()));
+      return 1;
+    }
+    optimizer.step();
+    const int64_t done = it + 1;
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    double valid_distance = NAN;
+    if (!valid.empty() && (done % c.validate_every == 0 || done == c.iterations))
+      valid_distance = validate(*model, valid, c);
+    std::snprintf(buf, sizeof buf, "%lld,%.9g,%.6g,%zu,%lld,%.2f,%.4f,", static_cast<long long>(done), loss, lr,
+                  weights.size(), static_cast<long long>(wmax), pre_steps, seconds);
+    csv << buf;
+    if (!std::isnan(valid_distance)) csv << valid_distance;
+    csv << "\n" << std::flush;
+
+    const bool checkpoint = done % c.checkpoint_every == 0 || done == c.iterations || g_signal;
+    if (checkpoint) save_checkpoint(out, done, *model, optimizer, c.keep_checkpoints);
+    std::snprintf(buf, sizeof buf, "loss %.3e lr %.1e win %zu wmax %lld", loss, lr, weights.size(),
+                  static_cast<long long>(wmax));
+    if (!std::isnan(valid_distance) || (!run.progress && checkpoint)) {
+      const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
+      std::string line = "dmcf train: iteration " + std::to_string(done) + "/" + std::to_string(c.iterations) + " " +
+                         buf + " (" + std::to_string(double(done - start) / total).substr(0, 5) + " it/s)";
+      if (!std::isnan(valid_distance)) line += " valid mean distance " + std::to_string(valid_distance);
+      log(line);
+    }
+    bar.update("train", uint64_t(done), uint64_t(c.iterations), buf);
+    if (g_signal) {
+      log("dmcf train: interrupted; wrote " + checkpoint_path(out, done).string() + " (continue with --resume)");
+      return 128 + int(g_signal);
+    }
+  }
+  bar.finish();
+  save_model((out / "model").string(), config, *model);
+  std::printf("trained %lld iterations; wrote %s\n", static_cast<long long>(c.iterations), (out / "model").c_str());
+  return 0;
+}
+
+}  // namespace dmcf::train

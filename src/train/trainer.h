@@ -1,0 +1,68 @@
+// `dmcf train`: the DMCF training procedure (shared/reference/dmcf.md 3) for any StepModel: samples of
+// consecutive frames, input noise, the Wmax pre-rollout with its density-threshold early stop, a window of
+// steps under one tape with per-step weights, the neighbour-weighted loss, Adam with a piecewise-constant
+// learning rate, checkpoints that resume bit-exactly, validation rollouts and a metrics CSV.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "models/step_model.h"
+#include "scene/scene.h"
+
+namespace dmcf::train {
+
+// L = fac * mean_i[exp(-neighbor_scale * n_i) * (|x_gt - x_pred|^2 + 1e-9)^gamma] over the fluid particles.
+at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& fluid_neighbors,
+                         const config::TrainConfig& c);
+
+// max_i rho_i with rho_i = sum over fluid and boundary points j within r0 of poly6(|r|^2 / r0^2), self included.
+double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r0);
+
+// Runs up to `w` pre-rollout steps; `step()` advances the state one step and returns the density error
+// E = |1 - max rho(pred) / max rho(gt)| against the matching ground-truth frame. Stops after the step whose E
+// exceeds `threshold` and has grown since the previous step (the start, from ground truth, counts as 0);
+// returns the steps taken (the state is kept as it is then).
+int64_t pre_rollout(int64_t w, double threshold, const std::function<double()>& step);
+
+// One training sample: a scene, the frame the model starts from, the pre-rollout bound W and the window.
+struct Sample {
+  const scene::Scene* scene = nullptr;
+  int64_t start = 0;       // ground-truth frame the (pre-)rollout starts from
+  int64_t pre_steps = 0;   // W ~ U{0..Wmax}, shortened to fit the scene
+  int64_t window = 1;
+};
+
+// Draws a sample so that start + pre_steps + window fits the scene's frames. Throws when no scene is long
+// enough for the window (naming the shortest).
+Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::Scene>& scenes, int64_t wmax, int64_t window,
+                   int input_frames);
+
+struct WindowLoss {
+  at::Tensor loss;          // sum_n weights[n] * L_n, differentiable
+  int64_t pre_steps = 0;    // pre-rollout steps actually taken
+};
+
+// Pre-rolls (without gradient) and rolls out the window with gradient from `start` + the pre-rollout;
+// `noise` [N, dim] (or undefined) is added to the input positions of the first frame; `rotation` [dim, dim]
+// (or undefined) turns the whole sample (augmentation).
+WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
+                       const at::Tensor& noise, const config::TrainConfig& c, const at::Tensor& rotation = {});
+
+struct RunOptions {
+  std::string out;          // run directory
+  bool resume = false;
+  bool progress = false;    // draw a progress bar on stderr
+};
+
+// Trains as the config says into `run.out`. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
+// gradient (the last good checkpoint is kept); 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
+int train(const config::Config& config, const RunOptions& run);
+
+}  // namespace dmcf::train

@@ -1,0 +1,333 @@
+// The trainer (dmcf.md 3): schedules against hand tables, the loss, the pre-rollout's early stop, a training
+// step's gradient against float64 central differences, and `dmcf train` runs: the loss decreases, resume equals
+// an uninterrupted run, SIGINT writes a checkpoint, a non-finite loss stops, config errors name the key.
+#include <ATen/ATen.h>
+#include <catch2/catch.hpp>
+#include <sys/wait.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "config/config.h"
+#include "models/dmcf.h"
+#include "models/model_file.h"
+#include "train/trainer.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp(const std::string& name) {
+  return fs::temp_directory_path() / ("dmcf-train-" + std::to_string(::getpid()) + "-" + name);
+}
+
+std::pair<int, std::string> run_dmcf(const std::string& args) {
+  const fs::path err = temp("stderr");
+  const int status = std::system((std::string(DMCF_BINARY) + " " + args + " >/dev/null 2>" + err.string()).c_str());
+  std::ifstream in(err);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  fs::remove(err);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A tiny DMCF model for particles at spacing 0.05 (r0 = 2 spacings), two scales.
+const char* const kModel = R"(model:
+  name: dmcf
+  dim: 2
+  layer_channels: [[4], [8, 4], [8]]
+  strides: [1, 2]
+  particle_radii: [0.1, 0.2]
+  voxel_size: [0.05, 0.05, 0]
+  dt: 0.0025
+  out_scale: [6.25e-6, 6.25e-6, 0]
+)";
+
+// Removes a directory when the test binary exits.
+struct RemoveAtExit {
+  fs::path path;
+  ~RemoveAtExit() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+// A tiny SPH data set (generated once per test binary): 2 train and 1 valid scene of 40 frames.
+const std::string& tiny_data() {
+  static const RemoveAtExit cleanup{temp("data")};
+  static const std::string dir = [] {
+    const fs::path cfg = temp("data.yaml"), out = temp("data");
+    std::ofstream(cfg) << "dim: 2\nframes: 40\nseed: 5\nsolver: {spacing: 0.05, sound_speed: 30}\n"
+                          "random:\n  splits: {train: 2, valid: 1}\n  fluid_size: [0.2, 0.4]\n  min_particles: 10\n";
+    fs::remove_all(out);
+    const auto [code, err] = run_dmcf("generate --config " + cfg.string() + " --out " + out.string());
+    INFO(err);
+    REQUIRE(code == 0);
+    fs::remove(cfg);
+    return out.string();
+  }();
+  return dir;
+}
+
+fs::path write_config(const std::string& name, const std::string& train) {
+  const fs::path p = temp(name);
+  std::ofstream(p) << kModel << "train:\n" << train;
+  return p;
+}
+
+std::vector<std::vector<double>> csv_rows(const fs::path& p) {
+  std::istringstream in(read(p));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) row.push_back(cell.empty() ? NAN : std::stod(cell));
+    row.resize(8, NAN);  // a trailing empty cell (no validation) is not read by getline
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("train schedules: learning rate, window, fade-in weights and Wmax against hand tables", "[train]") {
+  const dmcf::config::TrainConfig c;  // the WBC-SPH reference
+  CHECK(c.learning_rate(0) == 1e-3);
+  CHECK(c.learning_rate(19999) == 1e-3);
+  CHECK(c.learning_rate(20000) == 5e-4);
+  CHECK(c.learning_rate(44999) == Approx(1e-3 / 32));
+  CHECK(c.learning_rate(45000) == Approx(1e-3 / 64));
+  CHECK(c.learning_rate(49999) == Approx(1e-3 / 64));
+  CHECK(c.wmax.at(9999) == 0);
+  CHECK(c.wmax.at(10000) == 5);
+  CHECK(c.wmax.at(20000) == 10);
+  CHECK(c.wmax.at(30000) == 20);
+  CHECK(c.step_weights(0) == std::vector<double>{1, 1, 1});
+  CHECK(c.step_weights(14999) == std::vector<double>{1, 1, 1});
+  // From 15000 the window has 5 steps; the 2 new ones fade in: a = (it - 15000 + 1) / 200, w_k = clip(a - k/2).
+  const std::vector<std::pair<int64_t, std::vector<double>>> table = {
+      {15000, {1, 1, 1, 0.005, 0}},
+      {15099, {1, 1, 1, 0.5, 0}},
+      {15149, {1, 1, 1, 0.75, 0.25}},
+      {15199, {1, 1, 1, 1, 0.5}},
+      {15299, {1, 1, 1, 1, 1}},
+      {40000, {1, 1, 1, 1, 1}}};
+  for (const auto& [it, w] : table) {
+    INFO(it);
+    const auto got = c.step_weights(it);
+    REQUIRE(got.size() == w.size());
+    for (std::size_t k = 0; k < w.size(); ++k) CHECK(got[k] == Approx(w[k]).margin(1e-12));
+  }
+}
+
+TEST_CASE("train loss: the neighbour-weighted distance of dmcf.md 3", "[train]") {
+  dmcf::config::TrainConfig c;
+  const at::Tensor pred = at::tensor({0.0, 0.0, 1.0, 0.0}, at::kDouble).view({2, 2});
+  const at::Tensor gt = at::tensor({3.0, 4.0, 1.0, 0.0}, at::kDouble).view({2, 2});
+  const at::Tensor n = at::tensor({2, 16}, at::kLong);
+  // 1000 * mean(exp(-0.0625 * 2) * (25 + 1e-9)^0.5, exp(-1) * (1e-9)^0.5)
+  const double expected = 1000 * 0.5 * (std::exp(-0.125) * std::sqrt(25 + 1e-9) + std::exp(-1.0) * std::sqrt(1e-9));
+  CHECK(dmcf::train::position_loss(pred, gt, n, c).item<double>() == Approx(expected).epsilon(1e-12));
+}
+
+TEST_CASE("pre-rollout: stops after the step whose density error exceeds the threshold and grew", "[train]") {
+  const auto run = [](std::vector<double> errors, int64_t w) {
+    std::size_t k = 0;
+    const int64_t taken = dmcf::train::pre_rollout(w, 0.2, [&] { return errors.at(k++); });
+    CHECK(std::size_t(taken) == k);  // the state is that after the last step taken
+    return taken;
+  };
+  CHECK(run({0.05, 0.1, 0.15, 0.19}, 4) == 4);
+  CHECK(run({0.05, 0.25, 0.3, 0.4}, 4) == 2);
+  CHECK(run({0.3, 0.1}, 2) == 1);
+  CHECK(run({}, 0) == 0);
+  // A real density: a lattice squeezed by 10% has a higher maximum density than the lattice.
+  const at::Tensor grid =
+      at::stack(at::meshgrid({at::arange(6), at::arange(6)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat) * 0.05f;
+  const double rho = dmcf::train::max_density(grid, at::zeros({0, 2}), 0.1);
+  CHECK(rho == Approx(1 + 4 * std::pow(1 - 0.25, 3) + 4 * std::pow(1 - 0.5, 3)).epsilon(1e-5));  // 9 neighbours
+  CHECK(dmcf::train::max_density(grid * 0.9f, at::zeros({0, 2}), 0.1) > rho);
+}
+
+// One step (window 1): the convolutions take no gradient with respect to particle positions (as Open3D's and
+// the reference's), so over a longer window the gradient flows through the features and the position update
+// only, and central differences would also see the geometry.
+TEST_CASE("a training step's gradient equals float64 central differences", "[train]") {
+  at::manual_seed(3);
+  const auto cfg = dmcf::config::parse_config(kModel, "tiny");
+  auto model = std::dynamic_pointer_cast<dmcf::DmcfImpl>(dmcf::build_model(cfg));
+  model->to(at::kDouble);
+  for (auto& p : model->parameters()) p.data().mul_(4);  // make the corrections matter
+  // A scene in float64: a jittered 5x5 block above a floor of boundary points, falling for 4 frames.
+  dmcf::scene::Scene s;
+  s.name = "fd";
+  s.dim = 2;
+  s.dt = 0.0025;
+  const at::Tensor block = at::stack(at::meshgrid({at::arange(5), at::arange(5)}, "ij"), -1).reshape({-1, 2}).to(at::kDouble);
+  const at::Tensor x0 = block * 0.05 + 0.3 + 0.01 * at::rand(block.sizes(), at::kDouble);
+  std::vector<at::Tensor> frames;
+  for (int t = 0; t < 4; ++t) frames.push_back(x0 + at::tensor({0.002 * t, -0.003 * t * t}, at::kDouble));
+  s.positions = at::stack(frames);
+  s.velocities = at::zeros_like(s.positions);
+  s.velocities.slice(0, 1) = (s.positions.slice(0, 1) - s.positions.slice(0, 0, 3)) / s.dt;
+  s.first_frame = 1;
+  s.boundary = at::stack({at::linspace(0.2, 0.6, 9, at::kDouble), at::full({9}, 0.25, at::kDouble)}, 1);
+  s.boundary_normals = at::tensor({0.0, 1.0}, at::kDouble).expand({9, 2}).contiguous();
+  s.gravity = at::tensor({0.0, -9.81}, at::kDouble);
+  dmcf::train::Sample sample{&s, 1, 0, 1};
+  dmcf::config::TrainConfig c;
+  const std::vector<double> weights = {0.5};
+  const auto loss = [&] { return dmcf::train::window_loss(*model, sample, weights, at::Tensor(), c).loss; };
+  model->zero_grad();
+  loss().backward();
+  int checked = 0;
+  for (const auto& p : model->named_parameters()) {
+    if (p.key() != "conv1_0to0.kernel" && p.key() != "sym_convs.half_kernel" && p.key() != "fluid_dense.weight")
+      continue;
+    const at::Tensor flat = p.value().data().view({-1}), grad = p.value().grad().view({-1});
+    for (int64_t k = 0; k < flat.numel(); k += flat.numel() / 5 + 1) {
+      const double h = 1e-6, orig = flat[k].item<double>();
+      flat[k] = orig + h;
+      const double up = loss().item<double>();
+      flat[k] = orig - h;
+      const double down = loss().item<double>();
+      flat[k] = orig;
+      const double fd = (up - down) / (2 * h), g = grad[k].item<double>();
+      INFO(p.key() << "[" << k << "] autograd " << g << " fd " << fd);
+      CHECK(std::abs(g - fd) <= 1e-5 * std::max(1.0, std::abs(fd)) + 1e-7);
+      ++checked;
+    }
+  }
+  CHECK(checked >= 12);
+}
+
+TEST_CASE("dmcf train: the loss decreases; the run directory has config, metrics, checkpoints and model", "[train]") {
+  const fs::path cfg = write_config("e2e.yaml",
+                                    "  iterations: 40\n  batch_size: 2\n  lr: 3e-3\n  lr_boundaries: []\n"
+                                    "  window: [2]\n  window_boundaries: []\n  wmax: [0]\n  wmax_boundaries: []\n"
+                                    "  checkpoint_every: 20\n  validate_every: 20\n  validation_steps: 5\n"
+                                    "  noise_std: 0\n");
+  const fs::path run = temp("run-e2e");
+  fs::remove_all(run);
+  // Corrections at a large scale start far off: the optimiser must bring the loss down within 40 iterations.
+  const auto [code, err] = run_dmcf("train --config " + cfg.string() + " --data " + tiny_data() + " --out " +
+                                    run.string() + " --threads 2 --set 'model.out_scale=[1e-2, 1e-2, 0]'");
+  INFO(err);
+  REQUIRE(code == 0);
+  CHECK(fs::exists(run / "model"));
+  CHECK(fs::exists(run / "checkpoints" / "iter-00000040.pt"));
+  CHECK(read(run / "config.yaml").find("path: " + tiny_data()) != std::string::npos);
+  const auto rows = csv_rows(run / "metrics.csv");
+  REQUIRE(rows.size() == 40);
+  double first = 0, last = 0;
+  for (int k = 0; k < 8; ++k) first += rows[std::size_t(k)][1], last += rows[rows.size() - 1 - std::size_t(k)][1];
+  INFO("mean loss of the first 8 iterations " << first / 8 << ", of the last 8 " << last / 8);
+  CHECK(last < 0.5 * first);
+  CHECK(!std::isnan(rows[19][7]));  // validation at 20 and 40
+  CHECK(std::isnan(rows[18][7]));
+  const dmcf::LoadedModel m = dmcf::load_model((run / "model").string());
+  CHECK(m.config.train.iterations == 40);
+  fs::remove_all(run);
+  fs::remove(cfg);
+}
+
+TEST_CASE("dmcf train --resume continues bit-exactly", "[train]") {
+  const std::string train = "  batch_size: 2\n  window: [1, 2]\n  window_boundaries: [3]\n  wmax: [0, 2]\n"
+                            "  wmax_boundaries: [2]\n  checkpoint_every: 3\n  validate_every: 0\n  time_blend: 2\n";
+  const fs::path cfg = write_config("resume.yaml", train + "  iterations: 6\n");
+  const fs::path whole = temp("run-whole"), parts = temp("run-parts");
+  fs::remove_all(whole);
+  fs::remove_all(parts);
+  const std::string common = " --data " + tiny_data() + " --threads 2 --config " + cfg.string();
+  REQUIRE(run_dmcf("train --out " + whole.string() + common).first == 0);
+  REQUIRE(run_dmcf("train --out " + parts.string() + common + " --set train.iterations=3").first == 0);
+  // Not without --resume, and not with another config.
+  CHECK(run_dmcf("train --out " + parts.string() + common).first == 1);
+  const auto other = run_dmcf("train --out " + parts.string() + common + " --resume --set train.lr=0.5");
+  CHECK(other.first == 1);
+  CHECK_THAT(other.second, Catch::Contains("another config"));
+  REQUIRE(run_dmcf("train --out " + parts.string() + common + " --resume").first == 0);
+  const auto a = dmcf::load_model((whole / "model").string()), b = dmcf::load_model((parts / "model").string());
+  for (const auto& p : a.model->named_parameters()) {
+    INFO(p.key());
+    CHECK(at::equal(p.value(), b.model->named_parameters()[p.key()]));
+  }
+  CHECK(read(whole / "metrics.csv").size() > 0);
+  CHECK(csv_rows(parts / "metrics.csv").size() == 6);
+  fs::remove_all(whole);
+  fs::remove_all(parts);
+  fs::remove(cfg);
+}
+
+TEST_CASE("dmcf train: SIGINT writes a checkpoint and exits; a non-finite loss stops naming the iteration", "[train]") {
+  const fs::path cfg = write_config("long.yaml", "  iterations: 100000\n  window: [1]\n  window_boundaries: []\n"
+                                                 "  wmax: [0]\n  wmax_boundaries: []\n  validate_every: 0\n");
+  const fs::path run = temp("run-sigint");
+  fs::remove_all(run);
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string data = tiny_data(), out = run.string(), config = cfg.string();
+    std::freopen("/dev/null", "w", stderr);
+    execl(DMCF_BINARY, DMCF_BINARY, "train", "--config", config.c_str(), "--data", data.c_str(), "--out", out.c_str(),
+          "--threads", "1", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int k = 0; k < 600 && csv_rows(run / "metrics.csv").size() < 3; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 130);
+  const auto rows = csv_rows(run / "metrics.csv");
+  REQUIRE(rows.size() >= 3);
+  char name[32];
+  std::snprintf(name, sizeof name, "iter-%08d.pt", int(rows.back()[0]));
+  CHECK(fs::exists(run / "checkpoints" / name));
+  CHECK(!fs::exists(run / "model"));
+  fs::remove_all(run);
+
+  const auto nan = run_dmcf("train --config " + cfg.string() + " --data " + tiny_data() + " --out " + run.string() +
+                            " --set train.loss_fac=1e308 --set train.iterations=3");
+  CHECK(nan.first == 1);
+  CHECK_THAT(nan.second, Catch::Contains("iteration 1: the loss") && Catch::Contains("not finite"));
+  CHECK(!fs::exists(run / "model"));
+  fs::remove_all(run);
+  fs::remove(cfg);
+}
+
+TEST_CASE("train config: unknown keys name the nearest valid key; --set overrides and is checked", "[train]") {
+  const std::string text = std::string(kModel) + "train:\n  iteratons: 5\n";
+  CHECK_THROWS_WITH(dmcf::config::parse_config(text, "c.yaml"),
+                    Catch::Contains("c.yaml:11: unknown key 'train.iteratons'; the nearest valid key is 'iterations'"));
+  const auto c = dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.iterations=7", "train.window=[2, 4]",
+                                                                          "train.window_boundaries=[10]"});
+  CHECK(c.train.iterations == 7);
+  CHECK(c.train.window.values == std::vector<double>{2, 4});
+  CHECK(dmcf::config::parse_config(c.text, "effective").train.iterations == 7);  // the effective config
+  CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.lr=-1"}),
+                    Catch::Contains("train.lr") && Catch::Contains("> 0"));
+  CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.batchsize=2"}),
+                    Catch::Contains("nearest valid key is 'batch_size'"));
+  CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.window=[2, 4, 8]"}),
+                    Catch::Contains("one value more than window_boundaries"));
+  CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"iterations"}),
+                    Catch::Contains("expected key.path=value"));
+}
