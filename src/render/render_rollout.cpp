@@ -383,8 +383,7 @@ RenderResult render_rollout(const RenderOptions& o) {
   std::vector<std::vector<double>> panel_speeds(sources.size());
   std::vector<const std::vector<float>*> frame_ptrs(sources.size());
   std::vector<const std::vector<double>*> speed_ptrs(sources.size());
-  data::Progress progress(o.progress && data::Progress::stderr_is_terminal());
-  const std::uint64_t frame_bytes = std::uint64_t(o.width) * std::uint64_t(o.height) * 4;
+  data::Progress progress(o.progress && data::Progress::stderr_is_terminal(), data::Progress::Unit::items, "frames");
   for (std::size_t k = 0; k < result.frames.size(); ++k) {
     const std::size_t t = result.frames[k];
     for (std::size_t p = 0; p < sources.size(); ++p) {
@@ -398,7 +397,7 @@ RenderResult render_rollout(const RenderOptions& o) {
       writer->add_frame(cairo_image_surface_get_data(canvas.surface.get()),
                         cairo_image_surface_get_stride(canvas.surface.get()), delay_cs);
     }
-    progress.update("render", (k + 1) * frame_bytes, result.frames.size() * frame_bytes);
+    progress.update("render", k + 1, result.frames.size());
   }
   progress.finish();
   if (writer) writer->close();

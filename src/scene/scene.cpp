@@ -121,6 +121,36 @@ std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split,
   return scenes;
 }
 
+Scene tank(int64_t n, double spacing, int64_t frames, double dt) {
+  const int64_t cols = static_cast<int64_t>(std::ceil(std::sqrt(double(n))));
+  const at::Tensor i = at::arange(n);
+  const at::Tensor x0 = at::stack({i.remainder(cols), i.div(cols, "floor")}, 1).to(at::kFloat) * spacing + spacing;
+  const int64_t m = 300;
+  const double side = double(m) * spacing / 2;
+  const at::Tensor w = at::arange(m).to(at::kFloat) * (spacing / 2), lo = at::zeros({m}), hi = at::full({m}, side);
+  Scene s;
+  s.name = "tank";
+  s.dim = 2;
+  s.dt = dt;
+  s.gravity = at::tensor({0.0f, -9.81f});
+  const at::Tensor v0 = at::randn(x0.sizes()) * 0.1;
+  std::vector<at::Tensor> x, v;
+  for (int64_t t = 0; t < frames; ++t) {
+    const double time = double(t) * dt;
+    v.push_back(v0 + s.gravity * time);
+    x.push_back(x0 + v0 * time + s.gravity * (0.5 * time * time));
+  }
+  s.positions = at::stack(x);
+  s.velocities = at::stack(v);
+  s.boundary = at::cat({at::stack({w, lo}, 1), at::stack({w, hi}, 1), at::stack({lo, w}, 1), at::stack({hi, w}, 1)});
+  s.boundary_normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1), at::stack({lo + 1, lo}, 1),
+                                at::stack({lo - 1, lo}, 1)});
+  s.fluid_index = at::arange(n);
+  s.particle_type = at::zeros({n}, at::kLong);
+  s.all_positions = s.positions;
+  return s;
+}
+
 void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name) {
   if (model.dim() != scene.dim)
     throw std::runtime_error(model_name + " is a " + std::to_string(model.dim()) + "D model; " + scene.name + " is " +

@@ -48,6 +48,11 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
 std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split, const SceneOptions& options,
                               double fraction = 1.0);
 
+// The benchmark scene (`dmcf bench`, bench_train): n fluid particles on a square lattice at `spacing` in the
+// lower-left corner of a 2D tank of side 150 spacings with 1200 wall samples (spacing / 2, normals inwards),
+// moving ballistically under gravity for `frames` frames dt apart from small random velocities.
+Scene tank(int64_t n, double spacing, int64_t frames, double dt);
+
 // Throws when the model's time step or dimension disagrees with the scene's (names both).
 void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name);
 

@@ -1,0 +1,32 @@
+# The demo DMCF model (scripts/demo.sh): the WBC-SPH network (configs/wbc_sph.yaml) trained briefly on the
+# small demo data set (configs/data/demo.yaml: `dmcf generate --config configs/data/demo.yaml --out data/demo`).
+data:
+  path: data/demo
+model:
+  name: dmcf
+  dim: 2
+  layer_channels: [[8], [16, 8, 4, 4], [32, 16, 8, 4], [32, 16, 8, 4], [32]]
+  out_channels: 2
+  conv_kernel: [1, 8, 8]
+  ascc_kernel: [1, 8, 8]
+  strides: [1, 2, 4, 8]
+  particle_radii: [0.01, 0.02, 0.04, 0.08]
+  voxel_size: [0.005, 0.005, 0]
+  dt: 0.0025
+  out_scale: [6.25e-6, 6.25e-6, 0]
+  use_acc: true
+  gravity_transform: true
+train:
+  iterations: 600
+  batch_size: 2
+  lr: 1e-3
+  lr_boundaries: [400]
+  window: [2, 3]
+  window_boundaries: [200]
+  time_blend: 50
+  wmax: [0, 2]
+  wmax_boundaries: [300]
+  noise_std: 5e-4
+  checkpoint_every: 100
+  validate_every: 100
+  validation_steps: 50
