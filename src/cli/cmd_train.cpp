@@ -2,6 +2,7 @@
 #include <ATen/Parallel.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -16,11 +17,17 @@ int cmd_train(const Args& args) {
   const char* usage =
       "usage: dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume] [--threads N]\n"
       "  trains the config's model on its data (data.path, or --data) into RUN (default runs/<config name>):\n"
-      "  RUN/config.yaml (the effective config), RUN/metrics.csv, RUN/checkpoints/, RUN/model\n";
+      "  RUN/config.yaml (the effective config), RUN/metrics.csv, RUN/checkpoints/, RUN/model\n"
+      "  data parallel with WORLD_SIZE > 1 (RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT; DMCF_DIST_TIMEOUT\n"
+      "  seconds, default 60): start it as scripts/launch.sh --nproc N -- dmcf train ...\n";
   std::string config, data, out;
   std::vector<std::string> overrides;
   train::RunOptions run;
+  run.dist = train::dist_env_from_environment();
   int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  // Ranks sharing a machine share its cores: there OMP_NUM_THREADS (launch.sh sets cores / ranks) is the default.
+  if (const char* omp = std::getenv("OMP_NUM_THREADS"); run.dist.world_size > 1 && omp && std::atoi(omp) > 0)
+    threads = std::atoi(omp);
   for (size_t i = 0; i < args.size(); ++i) {
     const bool value = i + 1 < args.size();
     if (args[i] == "--config" && value) config = args[++i];

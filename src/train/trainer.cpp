@@ -100,35 +100,62 @@ std::vector<fs::path> checkpoints(const fs::path& run) {
   return found;
 }
 
-void save_checkpoint(const fs::path& run, int64_t iteration, StepModel& model, torch::optim::Adam& optimizer,
-                     int64_t keep) {
+// The training state: the iteration, the parameters, Adam's state and the number of processes that trained.
+torch::serialize::OutputArchive state_archive(int64_t iteration, int world_size, StepModel& model,
+                                              torch::optim::Adam& optimizer) {
+  torch::serialize::OutputArchive archive, params, state;
+  archive.write("iteration", c10::IValue(iteration));
+  archive.write("world_size", c10::IValue(int64_t(world_size)));
+  model.save(params);
+  optimizer.save(state);
+  archive.write("model", params);
+  archive.write("optimizer", state);
+  return archive;
+}
+
+void save_checkpoint(const fs::path& run, int64_t iteration, int world_size, StepModel& model,
+                     torch::optim::Adam& optimizer, int64_t keep) {
   write_atomically(checkpoint_path(run, iteration), [&](const fs::path& tmp) {
-    torch::serialize::OutputArchive archive, params, state;
-    archive.write("iteration", c10::IValue(iteration));
-    model.save(params);
-    optimizer.save(state);
-    archive.write("model", params);
-    archive.write("optimizer", state);
-    archive.save_to(tmp.string());
+    state_archive(iteration, world_size, model, optimizer).save_to(tmp.string());
   });
   auto all = checkpoints(run);
   for (std::size_t k = 0; k + std::size_t(keep) < all.size(); ++k) fs::remove(all[k]);
 }
 
-int64_t load_checkpoint(const fs::path& path, StepModel& model, torch::optim::Adam& optimizer) {
-  torch::serialize::InputArchive archive, params, state;
+// Restores the state (`what` names its source in errors); checkpoints from before world_size count as 1.
+int64_t load_state(torch::serialize::InputArchive& archive, const std::string& what, int world_size,
+                   StepModel& model, torch::optim::Adam& optimizer) {
+  torch::serialize::InputArchive params, state;
+  c10::IValue iteration, written_by(int64_t(1));
   try {
-    archive.load_from(path.string());
-    c10::IValue iteration;
     archive.read("iteration", iteration);
+    archive.try_read("world_size", written_by);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+  }
+  if (written_by.toInt() != world_size)
+    throw std::runtime_error(what + ": --resume: the run was trained by " + std::to_string(written_by.toInt()) +
+                             " process(es) (WORLD_SIZE) and is resumed by " + std::to_string(world_size) +
+                             ": resume with the same world size");
+  try {
     archive.read("model", params);
     archive.read("optimizer", state);
     model.load(params);
     optimizer.load(state);
-    return iteration.toInt();
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+  }
+  return iteration.toInt();
+}
+
+int64_t load_checkpoint(const fs::path& path, int world_size, StepModel& model, torch::optim::Adam& optimizer) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path.string());
   } catch (const c10::Error& e) {
     throw std::runtime_error(path.string() + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
   }
+  return load_state(archive, path.string(), world_size, model, optimizer);
 }
 
 // The config text without train.iterations: a resumed run may be given more iterations, nothing else new.
@@ -140,13 +167,16 @@ std::string without_iterations(const std::string& text) {
   return out.c_str();
 }
 
-// Mean distance between rollout and ground truth over the first validation_steps frames, averaged over scenes.
-double validate(StepModel& model, const std::vector<scene::Scene>& scenes, const config::TrainConfig& c) {
+// Distances between rollout and ground truth over the first validation_steps frames of the validation
+// trajectories rank, rank + world, ...: {sum, count} (the mean distance is their ratio over all ranks).
+std::vector<double> validate(StepModel& model, const std::vector<scene::Scene>& scenes,
+                             const config::TrainConfig& c, int rank, int world) {
   at::NoGradGuard no_grad;
   const int h = model.input_frames();
   double sum = 0;
   int64_t count = 0;
-  for (std::size_t k = 0; k < scenes.size() && int64_t(k) < c.validation_trajectories; ++k) {
+  for (std::size_t k = std::size_t(rank); k < scenes.size() && int64_t(k) < c.validation_trajectories;
+       k += std::size_t(world)) {
     const auto& s = scenes[k];
     const int64_t t0 = std::max<int64_t>(s.first_frame, h - 1);
     const int64_t steps = std::min(c.validation_steps, s.frames() - 1 - t0);
@@ -157,7 +187,7 @@ double validate(StepModel& model, const std::vector<scene::Scene>& scenes, const
       ++count;
     }
   }
-  return count ? sum / double(count) : NAN;
+  return {sum, double(count)};
 }
 
 bool finite_gradients(StepModel& model) {
@@ -249,6 +279,14 @@ int train(const config::Config& config, const RunOptions& run) {
   const fs::path out = run.out;
   if (config.data.path.empty())
     throw std::runtime_error(config.file + ": no data set: set data.path in the config or pass --data");
+  const int world = run.dist.world_size;
+  if (world > 1 && c.batch_size < world)
+    throw std::runtime_error(config.file + ": train.batch_size (" + std::to_string(c.batch_size) +
+                             ") is smaller than WORLD_SIZE (" + std::to_string(world) +
+                             "): every process computes samples of each batch");
+  const std::unique_ptr<ProcessGroup> dist = world > 1 ? std::make_unique<ProcessGroup>(run.dist) : nullptr;
+  const int rank = dist ? dist->rank() : 0;
+  const bool lead = rank == 0;  // the only rank that writes into the run directory and logs
   torch::manual_seed(static_cast<uint64_t>(c.seed));
   const ModelPtr model = build_model(config);
   const data::DataSet ds = data::open_dataset(config.data.path);
@@ -265,39 +303,62 @@ int train(const config::Config& config, const RunOptions& run) {
     throw std::runtime_error(config.file + ": train.rotation_augmentation rotates about the y axis: it needs 3D data");
   torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(c.lr).eps(c.adam_eps));
 
-  // The run directory: config.yaml (the effective config), metrics.csv, checkpoints/, model.
+  // The run directory (rank 0): config.yaml (the effective config), metrics.csv, checkpoints/, model.
   int64_t start = 0;
-  const auto existing = checkpoints(out);
-  if (run.resume) {
-    if (existing.empty()) throw std::runtime_error(out.string() + ": --resume: no checkpoints to resume from");
-    if (without_iterations(read_text(out / "config.yaml")) != without_iterations(config.text))
-      throw std::runtime_error(out.string() + "/config.yaml: --resume: the run was started with another config "
-                               "(only train.iterations may change)");
-    start = load_checkpoint(existing.back(), *model, optimizer);
-  } else if (!existing.empty()) {
-    throw std::runtime_error(out.string() + ": holds checkpoints of an earlier run: pass --resume, or another --out");
-  }
-  fs::create_directories(out / "checkpoints");
-  write_text(out / "config.yaml", config.text);
-
-  // metrics.csv: rows up to the resumed iteration are kept, so the file reads as one uninterrupted run.
   const std::string header = "iteration,loss,lr,window,wmax,pre_steps,seconds,valid_mean_distance\n";
-  std::string kept = header;
-  if (run.resume) {
-    std::istringstream old(read_text(out / "metrics.csv"));
-    std::string line;
-    std::getline(old, line);
-    while (std::getline(old, line))
-      if (!line.empty() && std::stoll(line) <= start) kept += line + "\n";
+  std::ofstream csv;
+  const auto open_run = [&] {
+    const auto existing = checkpoints(out);
+    if (run.resume) {
+      if (existing.empty()) throw std::runtime_error(out.string() + ": --resume: no checkpoints to resume from");
+      if (without_iterations(read_text(out / "config.yaml")) != without_iterations(config.text))
+        throw std::runtime_error(out.string() + "/config.yaml: --resume: the run was started with another config "
+                                 "(only train.iterations may change)");
+      start = load_checkpoint(existing.back(), world, *model, optimizer);
+    } else if (!existing.empty()) {
+      throw std::runtime_error(out.string() + ": holds checkpoints of an earlier run: pass --resume, or another --out");
+    }
+    fs::create_directories(out / "checkpoints");
+    write_text(out / "config.yaml", config.text);
+
+    // metrics.csv: rows up to the resumed iteration are kept, so the file reads as one uninterrupted run.
+    std::string kept = header;
+    if (run.resume) {
+      std::istringstream old(read_text(out / "metrics.csv"));
+      std::string line;
+      std::getline(old, line);
+      while (std::getline(old, line))
+        if (!line.empty() && std::stoll(line) <= start) kept += line + "\n";
+    }
+    write_text(out / "metrics.csv", kept);
+    csv.open(out / "metrics.csv", std::ios::app);
+  };
+  if (!dist) {
+    open_run();
+  } else if (lead) {
+    // Rank 0 hands every rank its start state (fresh or resumed): the others need no access to the run directory.
+    try {
+      open_run();
+    } catch (const std::exception& e) {
+      dist->publish("start", false, e.what());
+      throw;
+    }
+    std::ostringstream bytes;
+    state_archive(start, world, *model, optimizer).save_to(bytes);
+    dist->publish("start", true, bytes.str());
+  } else {
+    const std::string bytes = dist->receive("start");
+    torch::serialize::InputArchive archive;
+    archive.load_from(bytes.data(), bytes.size());
+    start = load_state(archive, "rank 0's start state", world, *model, optimizer);
   }
-  write_text(out / "metrics.csv", kept);
-  std::ofstream csv(out / "metrics.csv", std::ios::app);
 
   const SignalGuard signals;
-  data::Progress bar(run.progress, data::Progress::Unit::items, "it");
+  data::Progress bar(run.progress && lead, data::Progress::Unit::items, "it");
   const double noise_std = c.noise_std.value_or(0.05 * model->radius());
   const auto t_begin = std::chrono::steady_clock::now();
   const auto log = [&](const std::string& line) {
+    if (!lead) return;
     bar.finish();
     std::fprintf(stderr, "%s\n", line.c_str());
   };
@@ -313,6 +374,7 @@ int train(const config::Config& config, const RunOptions& run) {
 
     optimizer.zero_grad();
     double loss = 0, pre_steps = 0;
+    // Every rank draws the whole global batch (so the random stream is the same) and computes its own share.
     for (int64_t b = 0; b < c.batch_size; ++b) {
       const Sample sample = draw_sample(rng, scenes, wmax, int64_t(weights.size()), model->input_frames());
       std::normal_distribution<float> normal(0.f, float(noise_std));
@@ -324,17 +386,31 @@ int train(const config::Config& config, const RunOptions& run) {
         rotation = at::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)},
                               at::kFloat).view({3, 3});
       }
+      if (b % world != rank) continue;
       const WindowLoss wl = window_loss(*model, sample, weights, noise, c, rotation);
       (wl.loss / double(c.batch_size)).backward();
       loss += wl.loss.item<double>() / double(c.batch_size);
       pre_steps += double(wl.pre_steps) / double(c.batch_size);
     }
+    // A signal on any rank stops every rank after this iteration (one collective decides, so all agree).
+    int stop = 0;
+    if (dist) {
+      std::vector<double> stats{loss, pre_steps, double(g_signal == SIGINT), double(g_signal == SIGTERM)};
+      dist->sum(stats);
+      loss = stats[0];
+      pre_steps = stats[1];
+      stop = stats[3] > 0 ? SIGTERM : stats[2] > 0 ? SIGINT : 0;
+      dist->sum_gradients(model->parameters());
+    }
+    // On summed values, so with several ranks all of them see the same verdict and stop together.
     if (!std::isfinite(loss) || !finite_gradients(*model)) {
-      const auto kept_ckpt = checkpoints(out);
-      log("dmcf train: iteration " + std::to_string(it + 1) + ": the " +
-          (std::isfinite(loss) ? std::string("gradient") : "loss (" + std::to_string(loss) + ")") +
-          " is not finite; stopped. Last good checkpoint: " +
-          (kept_ckpt.empty() ? std::string("none") : kept_ckpt.back().string()));
+      if (lead) {
+        const auto kept_ckpt = checkpoints(out);
+        log("dmcf train: iteration " + std::to_string(it + 1) + ": the " +
+            (std::isfinite(loss) ? std::string("gradient") : "loss (" + std::to_string(loss) + ")") +
+            " is not finite; stopped. Last good checkpoint: " +
+            (kept_ckpt.empty() ? std::string("none") : kept_ckpt.back().string()));
+      }
       return 1;
     }
     optimizer.step();
@@ -342,16 +418,24 @@ int train(const config::Config& config, const RunOptions& run) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     double valid_distance = NAN;
-    if (!valid.empty() && (done % c.validate_every == 0 || done == c.iterations))
-      valid_distance = validate(*model, valid, c);
+    if (!valid.empty() && (done % c.validate_every == 0 || done == c.iterations)) {
+      std::vector<double> v = validate(*model, valid, c, rank, world);
+      if (dist) dist->sum(v);
+      if (v[1] > 0) valid_distance = v[0] / v[1];
+    }
+    if (!dist) stop = g_signal;
+    if (!lead) {
+      if (stop) return 128 + stop;
+      continue;
+    }
     std::snprintf(buf, sizeof buf, "%lld,%.9g,%.6g,%zu,%lld,%.2f,%.4f,", static_cast<long long>(done), loss, lr,
                   weights.size(), static_cast<long long>(wmax), pre_steps, seconds);
     csv << buf;
     if (!std::isnan(valid_distance)) csv << valid_distance;
     csv << "\n" << std::flush;
 
-    const bool checkpoint = done % c.checkpoint_every == 0 || done == c.iterations || g_signal;
-    if (checkpoint) save_checkpoint(out, done, *model, optimizer, c.keep_checkpoints);
+    const bool checkpoint = done % c.checkpoint_every == 0 || done == c.iterations || stop;
+    if (checkpoint) save_checkpoint(out, done, world, *model, optimizer, c.keep_checkpoints);
     std::snprintf(buf, sizeof buf, "loss %.3e lr %.1e win %zu wmax %lld", loss, lr, weights.size(),
                   static_cast<long long>(wmax));
     if (!std::isnan(valid_distance) || (!run.progress && checkpoint)) {
@@ -362,11 +446,12 @@ int train(const config::Config& config, const RunOptions& run) {
       log(line);
     }
     bar.update("train", uint64_t(done), uint64_t(c.iterations), buf);
-    if (g_signal) {
+    if (stop) {
       log("dmcf train: interrupted; wrote " + checkpoint_path(out, done).string() + " (continue with --resume)");
-      return 128 + int(g_signal);
+      return 128 + stop;
     }
   }
+  if (!lead) return 0;
   bar.finish();
   save_model((out / "model").string(), config, *model);
   std::printf("trained %lld iterations; wrote %s\n", static_cast<long long>(c.iterations), (out / "model").c_str());

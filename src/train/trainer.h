@@ -15,6 +15,7 @@
 #include "config/config.h"
 #include "models/step_model.h"
 #include "scene/scene.h"
+#include "train/distributed.h"
 
 namespace dmcf::train {
 
@@ -58,11 +59,16 @@ WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector
 struct RunOptions {
   std::string out;          // run directory
   bool resume = false;
-  bool progress = false;    // draw a progress bar on stderr
+  bool progress = false;    // draw a progress bar on stderr (rank 0 only)
+  DistEnv dist;             // world size 1: one process, no process group
 };
 
 // Trains as the config says into `run.out`. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
 // gradient (the last good checkpoint is kept); 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
+// With run.dist.world_size W > 1 every rank draws the same global batch and computes samples rank, rank + W, ...;
+// the gradients are summed across ranks (each sample's loss is already divided by the global batch size), so
+// all ranks take the single-process step. Only rank 0 writes into `run.out` and logs; a signal on any rank
+// stops all ranks at the same iteration; a failed or silent rank makes the others throw after the timeout.
 int train(const config::Config& config, const RunOptions& run);
 
 }  // namespace dmcf::train
