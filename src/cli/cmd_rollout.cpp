@@ -1,10 +1,57 @@
-// PLACEHOLDER while being written; replaced by its owner.
-#include <stdexcept>
+// `dmcf rollout --model M --data DIR [--split test] [--steps K] [--trajectories I,J] [--gravity g] --out OUT`.
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <thread>
 
 #include "cli/commands.h"
+#include "data/progress.h"
+#include "eval/options.h"
+#include "eval/rollout.h"
 
 namespace dmcf::cli {
 
-int cmd_rollout(const Args&) { throw std::runtime_error("dmcf rollout: not built yet"); }
+int cmd_rollout(const Args& args) {
+  const std::string usage = std::string(
+      "usage: dmcf rollout --model M --data DIR --out OUT [options]\n"
+      "  rolls the model (a model file or an exported TorchScript file) out on every trajectory of the split,\n"
+      "  from the first frame it can start from, fed its own output; non-fluid particles keep their ground\n"
+      "  truth. Writes OUT/rollout.h5 (groups 00000, ...: position, ground_truth, particle_type, fluid,\n"
+      "  boundary; frame 0 is the ground-truth start).\n"
+      "  --model M           the model\n") + eval::kCommonFlagsHelp;
+  eval::CommonFlags f;
+  std::string model;
+  try {
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      if (args[i] == "--model" && i + 1 < args.size()) model = args[++i];
+      else if (args[i] == "--help" || args[i] == "-h") {
+        std::printf("%s", usage.c_str());
+        return 0;
+      } else if (!eval::parse_common_flag(args, i, f))
+        throw eval::UsageError("unexpected argument '" + args[i] + "'");
+    }
+    if (model.empty() || f.data.empty() || f.out.empty()) throw eval::UsageError("--model, --data and --out are required");
+  } catch (const eval::UsageError& e) {
+    std::fprintf(stderr, "dmcf rollout: %s\n%s", e.what(), usage.c_str());
+    return 2;
+  }
+  at::set_num_threads(f.threads ? f.threads : int(std::max(1u, std::thread::hardware_concurrency())));
+
+  const eval::NamedModel m = eval::load_any_model(model);
+  const auto scenes = eval::load_scenes(f.data, f.split, m.model->dim(), f.rollout.gravity);
+  for (const auto& s : scenes) scene::check_compatible(*m.model, s, m.file);
+  f.rollout.progress = data::Progress::stderr_is_terminal();
+  const auto rollouts = eval::rollout(*m.model, scenes, f.rollout, m.file);
+  eval::write_into_directory(f.out, [&](const std::filesystem::path& tmp) {
+    eval::write_rollout_file((tmp / "rollout.h5").string(), rollouts, scenes[0].dt, scenes[0].dim, m.file);
+  });
+  int64_t frames = 0;
+  for (const auto& r : rollouts) frames += r.position.size(0) - 1;
+  std::printf("%s/rollout.h5: %zu trajectories, %lld predicted frames\n", f.out.c_str(), rollouts.size(),
+              static_cast<long long>(frames));
+  return 0;
+}
 
 }  // namespace dmcf::cli

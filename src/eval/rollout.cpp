@@ -1,0 +1,355 @@
+#include "eval/rollout.h"
+
+#include <ATen/ATen.h>
+#include <hdf5.h>
+#include <torch/script.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "data/dataset.h"
+#include "data/progress.h"
+#include "models/model_file.h"
+
+namespace fs = std::filesystem;
+
+namespace dmcf::eval {
+namespace {
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+// An exported module (src/export) as a StepModel, so that exported and native models share one rollout.
+class ScriptedModel : public StepModel {
+ public:
+  ScriptedModel(torch::jit::Module module, std::string path) : module_(std::move(module)), path_(std::move(path)) {
+    const auto attr = [&](const char* name) {
+      if (!module_.hasattr(name))
+        throw std::runtime_error(path_ + ": the TorchScript module has no attribute '" + name +
+                                 "' (expected a file written by `dmcf export`)");
+      return module_.attr(name);
+    };
+    dim_ = int(attr("dim").toInt());
+    dt_ = attr("dt").toDouble();
+    radius_ = attr("radius").toDouble();
+    module_.eval();
+  }
+  StepResult step(const SceneState& s) override {
+    try {
+      const auto out = module_.forward({s.positions, s.velocities, s.boundary, s.boundary_normals, s.gravity});
+      const auto& e = out.toTuple()->elements();
+      StepResult r;
+      r.positions = e.at(0).toTensor();
+      r.velocities = e.at(1).toTensor();
+      return r;
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(path_ + ": forward failed: " + first_line(e.msg()));
+    }
+  }
+  int dim() const override { return dim_; }
+  double dt() const override { return dt_; }
+  double radius() const override { return radius_; }
+
+ private:
+  torch::jit::Module module_;
+  std::string path_;
+  int dim_ = 0;
+  double dt_ = 0, radius_ = 0;
+};
+
+class Advection : public StepModel {
+ public:
+  Advection(int dim, double dt, double radius) : dim_(dim), dt_(dt), radius_(radius) {}
+  StepResult step(const SceneState& s) override {
+    StepResult r;
+    r.velocities = s.velocities + dt_ * s.gravity;
+    r.positions = s.positions + dt_ * r.velocities;
+    return r;
+  }
+  int dim() const override { return dim_; }
+  double dt() const override { return dt_; }
+  double radius() const override { return radius_; }
+
+ private:
+  int dim_;
+  double dt_, radius_;
+};
+
+// Owns an HDF5 id and closes it with the matching function.
+class Id {
+ public:
+  Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
+    if (id_ < 0) throw std::runtime_error(what);
+  }
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  ~Id() { close_(id_); }
+  hid_t get() const { return id_; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void write_dataset(hid_t loc, const char* name, hid_t type, const at::Tensor& t, const std::string& where) {
+  const at::Tensor c = t.contiguous();
+  std::vector<hsize_t> dims(c.sizes().begin(), c.sizes().end());
+  Id space(H5Screate_simple(int(dims.size()), dims.data(), nullptr), H5Sclose, where + ": cannot create a dataspace");
+  Id d(H5Dcreate2(loc, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
+       where + ": cannot create dataset '" + name + "'");
+  if (c.numel() && H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data_ptr()) < 0)
+    throw std::runtime_error(where + ": cannot write dataset '" + name + "'");
+}
+
+template <typename T>
+void write_scalar_attribute(hid_t loc, const char* name, hid_t type, const T& value, const std::string& where) {
+  Id space(H5Screate(H5S_SCALAR), H5Sclose, where + ": cannot create a dataspace");
+  Id a(H5Acreate2(loc, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+       where + ": cannot create attribute '" + name + "'");
+  if (H5Awrite(a.get(), type, &value) < 0) throw std::runtime_error(where + ": cannot write attribute '" + name + "'");
+}
+
+}  // namespace
+
+NamedModel load_any_model(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error("model '" + path + "': no such file");
+  NamedModel out{path, fs::path(path).filename().string(), nullptr};
+  try {
+    out.model = load_model(path).model;
+    return out;
+  } catch (const std::exception& model_error) {
+    // Not a model file: an exported TorchScript module has a forward method (a model file's archive has none).
+    torch::jit::Module m;
+    try {
+      m = torch::jit::load(path);
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + first_line(e.msg()) +
+                               ")");
+    }
+    if (!m.find_method("forward")) throw;
+    out.model = std::make_shared<ScriptedModel>(std::move(m), path);
+    return out;
+  }
+}
+
+ModelPtr make_advection_model(int dim, double dt, double radius) {
+  return std::make_shared<Advection>(dim, dt, radius);
+}
+
+std::string default_label(const std::string& path) {
+  const fs::path p(path);
+  if (p.filename() == "model") {
+    const fs::path dir = fs::absolute(p).parent_path().filename();
+    if (!dir.empty()) return dir.string();
+  }
+  return p.stem().string();
+}
+
+std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split, int dim,
+                                      const std::vector<double>& gravity) {
+  const data::DataSet ds = data::open_dataset(path);
+  scene::SceneOptions so;
+  so.gravity = gravity;
+  so.dim = dim;
+  return scene::load_split(ds, split, so);
+}
+
+void write_into_directory(const std::string& out, const std::function<void(const fs::path& tmp)>& fill) {
+  const fs::path dir = fs::absolute(out);
+  const bool existed = fs::exists(dir);
+  if (existed && !fs::is_directory(dir)) throw std::runtime_error("--out '" + out + "': exists and is not a directory");
+  const fs::path tmp = dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    fill(tmp);
+    fs::create_directories(dir);
+    for (const auto& entry : fs::directory_iterator(tmp)) {
+      const fs::path target = dir / entry.path().filename();
+      fs::remove_all(target);
+      fs::rename(entry.path(), target);
+    }
+    fs::remove(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    if (!existed && fs::is_empty(dir, ec)) fs::remove(dir, ec);
+    throw;
+  }
+}
+
+int64_t start_frame(const scene::Scene& scene, int input_frames) {
+  return std::max<int64_t>(scene.first_frame, input_frames - 1);
+}
+
+void check_options(const RolloutOptions& o, const std::vector<scene::Scene>& scenes) {
+  for (int64_t k : o.trajectories)
+    if (k < 0 || k >= int64_t(scenes.size()))
+      throw std::invalid_argument("--trajectories: index " + std::to_string(k) + " is out of range: the split has " +
+                                  std::to_string(scenes.size()) + " trajectories (0.." +
+                                  std::to_string(scenes.size() - 1) + ")");
+  if (o.steps == 0 || o.steps < -1)
+    throw std::invalid_argument("--steps: expected an integer >= 1, got " + std::to_string(o.steps));
+  if (!o.gravity.empty() && !scenes.empty() && int(o.gravity.size()) != scenes[0].dim)
+    throw std::invalid_argument("--gravity: expected " + std::to_string(scenes[0].dim) + " components for " +
+                                std::to_string(scenes[0].dim) + "D data, got " + std::to_string(o.gravity.size()));
+  if (!(o.noise_percent >= 0) || !std::isfinite(o.noise_percent))
+    throw std::invalid_argument("--noise: expected a percentage >= 0, got " + std::to_string(o.noise_percent));
+  if (!(o.subsample > 0 && o.subsample <= 1))
+    throw std::invalid_argument("--subsample: expected a fraction in (0, 1], got " + std::to_string(o.subsample));
+}
+
+std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& scenes, const RolloutOptions& o,
+                             const std::string& label) {
+  check_options(o, scenes);
+  at::NoGradGuard no_grad;
+  std::vector<int64_t> selected = o.trajectories;
+  if (selected.empty()) {
+    selected.resize(scenes.size());
+    std::iota(selected.begin(), selected.end(), int64_t(0));
+  }
+  const int h = model.input_frames();
+  std::vector<int64_t> steps;
+  for (int64_t k : selected) {
+    const auto& s = scenes[std::size_t(k)];
+    const int64_t t0 = start_frame(s, h);
+    const int64_t left = s.frames() - 1 - t0;
+    if (o.steps < 0 && left < 1)
+      throw std::runtime_error(s.name + ": " + std::to_string(s.frames()) + " frames leave nothing to predict after frame " +
+                               std::to_string(t0) + " (the first frame this model can start from)");
+    if (left < 0)
+      throw std::runtime_error(s.name + ": " + std::to_string(s.frames()) + " frames; the model needs frame " +
+                               std::to_string(t0) + " to start from");
+    steps.push_back(o.steps < 0 ? left : o.steps);
+  }
+  const uint64_t total = uint64_t(std::accumulate(steps.begin(), steps.end(), int64_t(0)));
+  data::Progress progress(o.progress, data::Progress::Unit::items, "frames");
+  uint64_t done = 0;
+
+  std::vector<Rollout> out;
+  for (std::size_t q = 0; q < selected.size(); ++q) {
+    const auto& s = scenes[std::size_t(selected[q])];
+    const int64_t t0 = start_frame(s, h), T = steps[q] + 1, n = s.particles(), dim = s.dim;
+    std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + uint64_t(selected[q]));
+
+    // The fluid particles kept (all, or a random fraction), in the data's order.
+    std::vector<int64_t> kept(static_cast<std::size_t>(n));
+    std::iota(kept.begin(), kept.end(), int64_t(0));
+    if (o.subsample < 1) {
+      std::shuffle(kept.begin(), kept.end(), rng);
+      kept.resize(std::size_t(std::max<int64_t>(1, std::llround(o.subsample * double(n)))));
+      std::sort(kept.begin(), kept.end());
+    }
+    const at::Tensor keep = at::tensor(kept, at::kLong);
+
+    // Output rows: the non-fluid particles and the kept fluid ones, in the data's order.
+    const int64_t n_all = s.all_positions.size(1);
+    std::vector<uint8_t> fluid(std::size_t(n_all), 0), row(std::size_t(n_all), 1);
+    const auto fi = s.fluid_index.accessor<int64_t, 1>();
+    for (int64_t k = 0; k < n; ++k) row[std::size_t(fi[k])] = 0;
+    for (int64_t k : kept) row[std::size_t(fi[k])] = 1, fluid[std::size_t(fi[k])] = 1;
+    std::vector<int64_t> rows, out_fluid;
+    for (int64_t i = 0; i < n_all; ++i)
+      if (row[std::size_t(i)]) {
+        if (fluid[std::size_t(i)]) out_fluid.push_back(int64_t(rows.size()));
+        rows.push_back(i);
+      }
+    const at::Tensor rows_t = at::tensor(rows, at::kLong), fluid_rows = at::tensor(out_fluid, at::kLong);
+
+    Rollout r;
+    r.group = s.name.substr(s.name.rfind('/') + 1);
+    r.start = t0;
+    r.particle_type = s.particle_type.index_select(0, rows_t);
+    r.fluid = at::tensor(std::vector<uint8_t>(std::size_t(rows.size()), 0), at::kByte).index_fill_(0, fluid_rows, 1);
+    r.boundary = s.boundary;
+    r.gravity = o.gravity.empty() ? s.gravity : at::tensor(o.gravity, at::kDouble).to(at::kFloat);
+    // Non-fluid particles follow the ground truth (their last frame once the data ends).
+    const at::Tensor frames = at::clamp_max(at::arange(t0, t0 + T, at::kLong), s.frames() - 1);
+    r.position = s.all_positions.index_select(0, frames).index_select(1, rows_t).contiguous();
+    if (t0 + T <= s.frames()) r.ground_truth = r.position.clone();
+
+    SceneState st = s.state(t0, h);
+    st.positions = st.positions.index_select(0, keep);
+    st.velocities = st.velocities.index_select(0, keep);
+    if (st.previous.defined()) st.previous = st.previous.index_select(1, keep);
+    st.gravity = r.gravity;
+    if (o.noise_percent > 0) {
+      std::normal_distribution<double> normal(0.0, o.noise_percent / 100 * (o.particle_radius > 0 ? o.particle_radius : model.radius() / 2));
+      std::vector<float> offsets(kept.size() * std::size_t(dim));
+      for (auto& v : offsets) v = float(normal(rng));
+      const at::Tensor offset = at::tensor(offsets, at::kFloat).view({int64_t(kept.size()), dim});
+      st.positions = st.positions + offset;
+      if (st.previous.defined()) st.previous = st.previous + offset;
+    }
+    const double scale = std::pow(1.0 / o.subsample, 1.0 / double(dim));
+    const auto scaled = [&](SceneState x) {
+      x.positions = x.positions / scale;
+      x.velocities = x.velocities / scale;
+      if (x.previous.defined()) x.previous = x.previous / scale;
+      x.gravity = x.gravity / scale;
+      x.boundary = x.boundary / scale;
+      return x;
+    };
+
+    bool finite = true;
+    for (int64_t f = 1; f < T; ++f) {
+      StepResult step = model.step(scale == 1 ? st : scaled(st));
+      if (scale != 1) {
+        step.positions = step.positions * scale;
+        step.velocities = step.velocities * scale;
+      }
+      st = scene::advance(st, step);
+      r.position[f].index_copy_(0, fluid_rows, st.positions.to(at::kFloat));
+      if (finite && !at::isfinite(st.positions).all().item<bool>()) {
+        finite = false;
+        std::fprintf(stderr, "%s: %s: non-finite positions from frame %lld on\n", label.c_str(), s.name.c_str(),
+                     static_cast<long long>(f));
+      }
+      progress.update(label, ++done, total, s.name);
+    }
+    out.push_back(std::move(r));
+  }
+  progress.finish();
+  return out;
+}
+
+void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
+                        const std::string& model_name) {
+  const std::string tmp = path + ".partial-" + std::to_string(::getpid());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // our messages instead of HDF5's error stack
+  try {
+    {
+      Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, path + ": cannot create the file");
+      write_scalar_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, dt, path);
+      write_scalar_attribute(file.get(), "dim", H5T_NATIVE_INT, dim, path);
+      Id str(H5Tcopy(H5T_C_S1), H5Tclose, path + ": cannot create a string type");
+      H5Tset_size(str.get(), H5T_VARIABLE);
+      const char* name = model_name.c_str();
+      write_scalar_attribute(file.get(), "model", str.get(), name, path);
+      for (const auto& r : rollouts) {
+        const std::string where = path + ": group " + r.group;
+        Id g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+             where + ": cannot create the group");
+        write_dataset(g.get(), "position", H5T_NATIVE_FLOAT, r.position.to(at::kFloat), where);
+        if (r.ground_truth.defined())
+          write_dataset(g.get(), "ground_truth", H5T_NATIVE_FLOAT, r.ground_truth.to(at::kFloat), where);
+        write_dataset(g.get(), "particle_type", H5T_NATIVE_INT64, r.particle_type.to(at::kLong), where);
+        write_dataset(g.get(), "fluid", H5T_NATIVE_UINT8, r.fluid.to(at::kByte), where);
+        write_dataset(g.get(), "boundary", H5T_NATIVE_FLOAT, r.boundary.to(at::kFloat), where);
+      }
+    }
+    fs::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace dmcf::eval

@@ -1,0 +1,94 @@
+// Rollouts (issue 6, "Rollout and evaluation"): any StepModel, a model file or an exported TorchScript file
+// alike, rolled out on the scenes of a data split from the first usable ground-truth frame, fed its own
+// output, and written as rollout.h5 (the layout src/render/rollout_file.h reads). The robustness protocols of
+// the paper (input noise, Table 9; subsampling with scaled kernels, Table 10) are options of the rollout.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "models/step_model.h"
+#include "scene/scene.h"
+
+namespace dmcf::eval {
+
+struct NamedModel {
+  std::string path;  // as given
+  std::string file;  // the file's name (rollout.h5's "model" attribute)
+  ModelPtr model;
+};
+
+// A model file (load_model) or an exported TorchScript module (forward(pos, vel, box, box_normals, gravity)
+// with attributes dim, dt, radius) wrapped as a StepModel. Throws std::runtime_error naming the file when it is
+// missing or neither.
+NamedModel load_any_model(const std::string& path);
+
+// Plain advection with gravity, x* = x + dt (v + dt g), v* = (x* - x) / dt: the no-network baseline as a
+// StepModel without parameters; radius() only serves the density metric and the noise protocol.
+ModelPtr make_advection_model(int dim, double dt, double radius);
+
+// The evaluation label of a model file: its stem, or its directory's name when the file is called `model`
+// (what `dmcf train` writes: RUN/model).
+std::string default_label(const std::string& path);
+
+struct RolloutOptions {
+  int64_t steps = -1;                 // -1: every remaining frame of each scene
+  std::vector<int64_t> trajectories;  // indices within the split; empty: all
+  std::vector<double> gravity;        // [dim] replaces the data's gravity; empty: keep it
+  // Table 9: Gaussian input position noise with std noise_percent / 100 * the particle radius, taken as
+  // model.radius() / 2 (the particle radius r for the finest search radius r0 = 2 r), per axis, one offset per
+  // particle shared by all input frames (so finite-difference velocities are unchanged).
+  double noise_percent = 0;
+  double particle_radius = 0;         // the noise's unit; 0: model.radius() / 2
+  // Table 10: keep a random fraction of the fluid particles at the start and scale the model's kernels by
+  // s = (1 / subsample)^(1/dim). Done by stepping in coordinates divided by s (positions, velocities,
+  // gravity and boundary) and multiplying the step's result by s: the same as scaling every length of the
+  // model (kernel radii, voxel size and output scale) by s.
+  double subsample = 1;
+  uint64_t seed = 0;                  // noise and subsample draws, per trajectory (the same for every model)
+  bool progress = false;              // a frames progress line on stderr (drawn only on a terminal)
+};
+
+// The scenes of `split` of the data set at `path`, read as a model of dimension `dim` reads them (2: DMCF files,
+// stored 3D with z = 0, as 2D; 0: as stored). `gravity` stands for the data's gravity where it has none.
+std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split, int dim,
+                                      const std::vector<double>& gravity = {});
+
+// Validates the options against the scenes (trajectory indices, gravity size, steps, fractions); throws
+// std::invalid_argument naming the option.
+void check_options(const RolloutOptions& options, const std::vector<scene::Scene>& scenes);
+
+struct Rollout {
+  std::string group;         // "%05d": the trajectory's index within the split
+  int64_t start = 0;         // the scene frame of rollout frame 0
+  at::Tensor position;       // [T, M, dim] float: the kept particles in the data's order; fluid ones predicted
+  at::Tensor ground_truth;   // [T, M, dim] float for the same frames; undefined when the data ends sooner
+  at::Tensor particle_type;  // [M] int64
+  at::Tensor fluid;          // [M] uint8
+  at::Tensor boundary;       // [Nb, dim] the scene's boundary samples (Nb may be 0)
+  at::Tensor gravity;        // [dim] the gravity the model was given
+};
+
+// The first frame a model reading `input_frames` frames can start from: max(first_frame, input_frames - 1).
+int64_t start_frame(const scene::Scene& scene, int input_frames);
+
+// Rolls `model` out on the selected scenes (check_options first). Non-fluid particles keep their ground truth.
+std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& scenes,
+                             const RolloutOptions& options, const std::string& label = "rollout");
+
+// Writes rollout.h5 atomically (a temporary file beside `path`, renamed when complete): root attributes dt,
+// dim, model; one group per rollout with position, ground_truth (when defined), particle_type, fluid, boundary.
+void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
+                        const std::string& model_name);
+
+// Runs fill(tmp) on a fresh temporary directory beside `out`, then moves everything in it into `out` (created
+// if missing; entries of the same name are replaced, others kept). When fill throws, nothing of it is left,
+// nor `out` if it did not exist before.
+void write_into_directory(const std::string& out, const std::function<void(const std::filesystem::path& tmp)>& fill);
+
+}  // namespace dmcf::eval
