@@ -24,7 +24,8 @@ std::vector<double> per_axis(const YamlReader& r, const YAML::Node& n, const std
 void read_dmcf(const YamlReader& r, const YAML::Node& n, DmcfOptions& o) {
   r.keys(n, "model",
          {"name", "dim", "layer_channels", "out_channels", "conv_kernel", "ascc_kernel", "strides", "particle_radii",
-          "voxel_size", "dt", "out_scale", "use_acc", "gravity_transform"});
+          "voxel_size", "dt", "out_scale", "use_acc", "gravity_transform", "output", "query_points",
+          "boundary_all_layers"});
   o.dim = read_dim(r, n, o.dim);
   if (n["layer_channels"]) {
     const YAML::Node lc = n["layer_channels"];
@@ -43,6 +44,19 @@ void read_dmcf(const YamlReader& r, const YAML::Node& n, DmcfOptions& o) {
   if (n["out_scale"]) o.out_scale = r.numbers(n["out_scale"], "model.out_scale");
   if (n["use_acc"]) o.use_acc = r.boolean(n["use_acc"], "model.use_acc");
   if (n["gravity_transform"]) o.gravity_transform = r.boolean(n["gravity_transform"], "model.gravity_transform");
+  // The ablation switches (dmcf_options.h).
+  if (n["output"]) {
+    const std::string v = r.text(n["output"], "model.output");
+    if (v != "ascc" && v != "cconv") r.expected(n["output"], "model.output", "ascc or cconv");
+    o.output = v == "ascc" ? DmcfOptions::Output::Ascc : DmcfOptions::Output::Cconv;
+  }
+  if (n["query_points"]) {
+    const std::string v = r.text(n["query_points"], "model.query_points");
+    if (v != "voxel" && v != "particles") r.expected(n["query_points"], "model.query_points", "voxel or particles");
+    o.query_points = v == "voxel" ? DmcfOptions::QueryPoints::Voxel : DmcfOptions::QueryPoints::Particles;
+  }
+  if (n["boundary_all_layers"])
+    o.boundary_all_layers = r.boolean(n["boundary_all_layers"], "model.boundary_all_layers");
 }
 
 void read_cconv(const YamlReader& r, const YAML::Node& n, CconvOptions& o) {

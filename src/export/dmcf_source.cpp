@@ -111,6 +111,7 @@ class ForwardWriter {
 std::string h(size_t l, size_t s) { return "h" + std::to_string(l) + "_" + std::to_string(s); }
 std::string p(size_t s) { return "p" + std::to_string(s); }
 std::string nb(size_t sp, size_t s) { return "nb_" + std::to_string(sp) + "to" + std::to_string(s); }
+std::string nb_bnd(size_t s) { return "nb_bnd_to" + std::to_string(s); }
 
 // Steps 1.-5. of DmcfImpl::forward: frame, advection, crop, features, preprocessing into h0_0 over p0.
 void write_inputs(ForwardWriter& w, const DmcfOptions& o) {
@@ -156,13 +157,19 @@ void write_inputs(ForwardWriter& w, const DmcfOptions& o) {
          w.dense("obs_dense", "bnd_feats") + "], 0)], 1)");
 }
 
-// Step 6: the trunk, as DmcfImpl's constructor lays it out (conv<l>_<s'>to<s>, dense<l>_<s>, residual where
-// the widths match); returns the name of the last layer's scale-0 output.
+// Step 6: the trunk, as DmcfImpl's constructor lays it out (conv<l>_<s'>to<s>, bnd_conv<l>_to<s> with
+// boundary_all_layers, dense<l>_<s>, residual where the widths match); returns the name of the last layer's
+// scale-0 output.
 std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
   const size_t scales = o.strides.size(), layers = o.layer_channels.size();
   w.line("# 6. Trunk: query points per scale; one neighbour search per pair (input scale, output scale).");
+  const std::string query = o.query_points == DmcfOptions::QueryPoints::Voxel ? "dmcf.query_points"
+                                                                               : "self.particle_query_points";
   for (size_t s = 1; s < scales; ++s)
-    w.line(p(s) + " = dmcf.query_points(p0, " + floats(o.voxel_size) + ", " + std::to_string(o.strides[s]) + ")");
+    w.line(p(s) + " = " + query + "(p0, " + floats(o.voxel_size) + ", " + std::to_string(o.strides[s]) + ")");
+  if (o.boundary_all_layers)
+    for (size_t s = 0; s < scales; ++s)
+      w.line(nb_bnd(s) + " = self.neighbors(bnd, " + p(s) + ", " + num(o.particle_radii[s]) + ", \"poly6\", False)");
   std::vector<std::vector<bool>> searched(scales, std::vector<bool>(scales, false));
   std::vector<int64_t> in_channels = {3 * o.layer_channels[0][0]};
   for (size_t l = 1; l < layers; ++l) {
@@ -181,6 +188,9 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
                                      "a" + std::to_string(l - 1) + "_" + std::to_string(sp), p(sp), p(s), nb(sp, s));
         w.line(h(l, s) + " = " + (sp ? h(l, s) + " + " : "") + y);
       }
+      if (o.boundary_all_layers)
+        w.line(h(l, s) + " = " + h(l, s) + " + " +
+               w.conv("bnd_conv" + std::to_string(l) + "_to" + std::to_string(s), "bnd_feats", "bnd", p(s), nb_bnd(s)));
       if (s < in_channels.size()) {
         const std::string a = "a" + std::to_string(l - 1) + "_" + std::to_string(s);
         w.line(h(l, s) + " = " + h(l, s) + " + " + w.dense("dense" + std::to_string(l) + "_" + std::to_string(s), a));
@@ -192,15 +202,22 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
   return h(layers - 1, 0);
 }
 
-// Steps 7.-8. and the return: ASCC corrections over fluid and boundary, back to the caller's frame.
+// Steps 7.-8. and the return: ASCC corrections over fluid and boundary (output: cconv: a CConv onto the fluid),
+// back to the caller's frame.
 void write_output(ForwardWriter& w, const DmcfImpl& model, const std::string& trunk_out) {
   const DmcfOptions& o = model.options;
-  const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
   const std::string d = std::to_string(o.dim);
-  w.line("# 7.-8. ASCC over fluid and boundary particles; the boundary rows are dropped from the correction.");
-  w.line("nb_ascc = self.neighbors(p0, p0, " + num(ascc.radius()) + ", " + quoted(ascc.window()) + ", True)");
-  w.line("out = self.ascc(" + attr("sym_convs", "half_kernel") + ", " + num(2 * ascc.radius()) + ", torch.relu(" +
-         trunk_out + "), p0, nb_ascc)");
+  if (o.output == DmcfOptions::Output::Ascc) {
+    const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
+    w.line("# 7.-8. ASCC over fluid and boundary particles; the boundary rows are dropped from the correction.");
+    w.line("nb_ascc = self.neighbors(p0, p0, " + num(ascc.radius()) + ", " + quoted(ascc.window()) + ", True)");
+    w.line("out = self.ascc(" + attr("sym_convs", "half_kernel") + ", " + num(2 * ascc.radius()) + ", torch.relu(" +
+           trunk_out + "), p0, nb_ascc)");
+  } else {
+    w.line("# 7.-8. A plain CConv from all points onto the fluid particles (output: cconv).");
+    w.line("nb_out = " + w.conv_neighbors("out_conv", "p0", "x_star"));
+    w.line("out = " + w.conv("out_conv", "torch.relu(" + trunk_out + ")", "p0", "x_star", "nb_out"));
+  }
   w.line("corrections = self.to3(out) * torch.tensor(" + floats(o.out_scale) +
          ", dtype=pos.dtype, device=pos.device).view(1, 3)");
   w.line("x_new = x_star + corrections[:n]");
@@ -252,6 +269,26 @@ def neighbors(self, points: Tensor, queries: Tensor, radius: float, window: str,
     return index, row_splits, 1 - 2 * torch.sqrt(q) + q
 )";
 
+// query_points: particles, as models/dmcf.cpp particle_query_points computes them.
+const char* const kParticleQueryPoints = R"(
+def particle_query_points(self, points: Tensor, voxel_size: List[float], stride: int) -> Tensor:
+    # the point of lowest index per occupied cell of the voxel lattice of `stride`, in index order
+    if points.size(0) == 0:
+        return points
+    divisor: List[float] = []
+    gridded: List[float] = []
+    for v in voxel_size:
+        divisor.append(v * float(stride) if v > 0 else 1.0)
+        gridded.append(1.0 if v > 0 else 0.0)
+    cell = torch.tensor(divisor, dtype=points.dtype, device=points.device)
+    keys = (torch.floor((points - points.mean(0)) / cell) *
+            torch.tensor(gridded, dtype=points.dtype, device=points.device)).long()
+    cells, inverse, counts = torch.unique_dim(keys, 0, True, True, True)
+    by_cell = torch.sort(inverse, stable=True, dim=0, descending=False)[1]
+    first = by_cell.index_select(0, torch.cumsum(counts, 0) - counts)
+    return points.index_select(0, torch.sort(first)[0])
+)";
+
 }  // namespace
 
 std::string dmcf_torchscript_source(const DmcfImpl& model) {
@@ -259,9 +296,9 @@ std::string dmcf_torchscript_source(const DmcfImpl& model) {
   write_inputs(w, model.options);
   write_output(w, model, write_trunk(w, model.options));
   const ConvCall& c = w.conv_call();
-  const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
 
   std::string src = kHelpers;
+  if (model.options.query_points == DmcfOptions::QueryPoints::Particles) src += kParticleQueryPoints;
   src += R"(
 def cconv(self, kernel: Tensor, extent: float, features: Tensor, inp_positions: Tensor, out_positions: Tensor,
           neighbors: Tuple[Tensor, Tensor, Tensor]) -> Tensor:
@@ -273,8 +310,10 @@ def cconv(self, kernel: Tensor, extent: float, features: Tensor, inp_positions: 
     return dmcf.cconv(kernel, out_positions, extents, offset, inp_positions, features, no_importance, index,
                       importance, row_splits, )" +
          boolean(c.align_corners) + ", " + quoted(c.coordinate_mapping) + ", " + boolean(c.normalize) + ", " +
-         quoted(c.interpolation) + R"()
-
+         quoted(c.interpolation) + ")\n";
+  if (model.options.output == DmcfOptions::Output::Ascc) {
+    const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
+    src += R"(
 def ascc(self, half_kernel: Tensor, extent: float, features: Tensor, positions: Tensor,
          neighbors: Tuple[Tensor, Tensor, Tensor]) -> Tensor:
     # the antisymmetric convolution with the full kernel concat(-flip_zyx(half), half) along y
@@ -282,9 +321,10 @@ def ascc(self, half_kernel: Tensor, extent: float, features: Tensor, positions: 
     kernel = torch.cat([-torch.flip(half_kernel, [0, 1, 2]), half_kernel], 1)
     extents = torch.full([1, 1], extent, dtype=kernel.dtype, device=kernel.device)
     return dmcf.ascc(kernel, positions, extents, features, index, importance, row_splits, )" +
-         boolean(ascc.align_corners()) + ", " + quoted(ascc.coordinate_mapping()) + ", " +
-         quoted(ascc.interpolation()) + R"()
-
+           boolean(ascc.align_corners()) + ", " + quoted(ascc.coordinate_mapping()) + ", " +
+           quoted(ascc.interpolation()) + ")\n";
+  }
+  src += R"(
 def forward(self, pos: Tensor, vel: Tensor, box: Tensor, box_normals: Tensor,
             gravity: Tensor) -> Tuple[Tensor, Tensor]:
     # One DMCF step (models/dmcf.cpp DmcfImpl::forward): positions and velocities of the next frame.

@@ -56,7 +56,29 @@ at::Tensor to3(const at::Tensor& t) {
   return at::cat({t, at::zeros(pad_shape, t.options())}, -1);
 }
 
+// output: cconv: a trunk convolution with the ASCC's kernel size and radius onto the output channels.
+ContinuousConv make_output_conv(const DmcfOptions& o, int64_t cin) {
+  DmcfOptions with_kernel = o;
+  with_kernel.conv_kernel = o.ascc_kernel;
+  return make_conv(with_kernel, cin, o.out_channels, o.particle_radii[0]);
+}
+
 }  // namespace
+
+at::Tensor particle_query_points(const at::Tensor& points, const std::vector<double>& voxel_size, int64_t stride) {
+  if (points.size(0) == 0) return points;
+  const auto opts = points.options();
+  std::vector<double> divisor, gridded;  // per axis; an axis of voxel size 0 is not gridded
+  for (const double v : voxel_size)
+    divisor.push_back(v > 0 ? v * static_cast<double>(stride) : 1), gridded.push_back(v > 0 ? 1 : 0);
+  const at::Tensor keys =
+      (at::floor((points - points.mean(0)) / at::tensor(divisor, opts)) * at::tensor(gridded, opts)).to(at::kLong);
+  const auto [cells, inverse, counts] = at::unique_dim(keys, 0, /*sorted=*/true, /*return_inverse=*/true, true);
+  // The indices grouped by cell, ascending within a cell: each group's first entry is its lowest index.
+  const at::Tensor by_cell = std::get<1>(at::sort(inverse, /*stable=*/true, 0, false));
+  const at::Tensor first = by_cell.index_select(0, at::cumsum(counts, 0) - counts);
+  return points.index_select(0, std::get<0>(at::sort(first)));
+}
 
 at::Tensor gravity_rotation(const at::Tensor& gravity3) {
   const at::Tensor g = gravity3.to(at::kDouble);
@@ -102,8 +124,19 @@ DmcfImpl::DmcfImpl(DmcfOptions o) : options(std::move(o)) {
     }
     in_channels = out_channels;
   }
-  ascc_ = register_module("sym_convs", AntisymmetricConv(AntisymmetricConvOptions(in_channels[0], options.out_channels,
-                                                                                  options.ascc_kernel, r0)));
+  if (options.boundary_all_layers) {
+    bnd_convs_.resize(layers);
+    for (size_t l = 1; l < layers; ++l)
+      for (size_t s = 0; s < options.layer_channels[l].size(); ++s)
+        bnd_convs_[l].push_back(register_module("bnd_conv" + std::to_string(l) + "_to" + std::to_string(s),
+                                                make_conv(options, 4, options.layer_channels[l][s],
+                                                          options.particle_radii[s])));
+  }
+  if (options.output == DmcfOptions::Output::Cconv)
+    out_conv_ = register_module("out_conv", make_output_conv(options, in_channels[0]));
+  else
+    ascc_ = register_module("sym_convs", AntisymmetricConv(AntisymmetricConvOptions(
+                                             in_channels[0], options.out_channels, options.ascc_kernel, r0)));
 }
 
 StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velocities, const at::Tensor& gravity,
@@ -150,7 +183,10 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
 
   // 6. Trunk over the scales; one neighbour search per (input scale, output scale) pair.
   std::vector<at::Tensor> points = {P};
-  for (int64_t s = 1; s < num_scales(); ++s) points.push_back(ops::query_points(P, o.voxel_size, o.strides[s]));
+  for (int64_t s = 1; s < num_scales(); ++s)
+    points.push_back(o.query_points == DmcfOptions::QueryPoints::Voxel
+                         ? ops::query_points(P, o.voxel_size, o.strides[s])
+                         : particle_query_points(P, o.voxel_size, o.strides[s]));
   // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once.
   std::map<std::pair<size_t, size_t>, NeighborList> lists;
   const auto neighbors = [&](size_t sp, size_t s) -> const NeighborList& {
@@ -162,6 +198,10 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
                .first;
     return it->second;
   };
+  std::vector<NeighborList> bnd_lists;  // boundary_all_layers: boundary -> scale s, radius particle_radii[s]
+  if (o.boundary_all_layers)
+    for (size_t s = 0; s < points.size(); ++s)
+      bnd_lists.push_back(find_neighbors(bnd, points[s], o.particle_radii[s], Window::Poly6, false));
   std::vector<at::Tensor> h = {h0};
   for (size_t l = 1; l < convs_.size(); ++l) {
     std::vector<at::Tensor> relu_h;
@@ -173,6 +213,7 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
         const at::Tensor y = convs_[l][s][sp]->forward(relu_h[sp], points[sp], points[s], &neighbors(sp, s));
         out = out.defined() ? out + y : y;
       }
+      if (o.boundary_all_layers) out = out + bnd_convs_[l][s]->forward(bnd_feats, bnd, points[s], &bnd_lists[s]);
       if (!denses_[l][s].is_empty()) out = out + denses_[l][s]->forward(relu_h[s]);
       if (s < h.size() && h[s].size(1) == out.size(1)) out = out + h[s];  // residual where widths match
       next.push_back(out);
@@ -181,7 +222,9 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   }
 
   // 7.-8. ASCC over fluid and boundary particles; boundary rows are dropped from the correction.
-  const at::Tensor o3 = to3(ascc_->forward(at::relu(h[0]), P));
+  // (output: cconv writes the fluid rows only.)
+  const at::Tensor o3 = to3(o.output == DmcfOptions::Output::Ascc ? ascc_->forward(at::relu(h[0]), P)
+                                                                  : out_conv_->forward(at::relu(h[0]), P, x_star));
   const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
   const at::Tensor x_new = x_star + corrections.slice(0, 0, n);
 

@@ -1,6 +1,6 @@
 // The DMCF network (Prantl et al. 2022; shared/reference/dmcf.md 1-2): type-aware preprocessing, a
 // multi-scale CConv trunk and an antisymmetric output layer whose position corrections sum to zero over
-// fluid and boundary particles.
+// fluid and boundary particles. DmcfOptions' ablation switches (the paper's Table 2) replace or extend parts.
 #pragma once
 
 #include <torch/nn/module.h>
@@ -45,8 +45,16 @@ class DmcfImpl : public StepModel {
   std::vector<std::vector<std::vector<ContinuousConv>>> convs_;
   std::vector<std::vector<torch::nn::Linear>> denses_;
   AntisymmetricConv ascc_{nullptr};
+  ContinuousConv out_conv_{nullptr};  // output: cconv, in place of ascc_
+  // boundary_all_layers: bnd_convs_[l][s], boundary features onto output scale s of trunk layer l (from 1).
+  std::vector<std::vector<ContinuousConv>> bnd_convs_;
 };
 TORCH_MODULE(Dmcf);
+
+// query_points: particles: the points of lowest index, one per occupied cell of the voxel lattice of
+// `stride` (cells voxel_size * stride, origin the mean of all points, axes of voxel size 0 not gridded), in
+// index order: a subset of `points` [N, 3].
+at::Tensor particle_query_points(const at::Tensor& points, const std::vector<double>& voxel_size, int64_t stride);
 
 // The rotation that maps gravity's direction onto (0, -1, 0) (Rodrigues; -I when antiparallel; I for zero
 // gravity), as a [3, 3] matrix R applied as x R^T.

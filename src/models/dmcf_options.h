@@ -22,6 +22,19 @@ struct DmcfOptions {
   std::vector<double> out_scale = {6.25e-6, 6.25e-6, 0};  // per axis, applied to the ASCC output
   bool use_acc = true;            // gravity as an input feature of fluid particles
   bool gravity_transform = true;  // rotate each scene so that gravity points along -y
+
+  // The ablations of the paper's Table 2 (defaults: the reference network).
+  enum class Output { Ascc, Cconv };
+  // Ascc: corrections sum to zero. Cconv: a plain CConv (ascc_kernel, radius particle_radii[0], poly6, bias)
+  // from all points onto the fluid particles, so momentum is not conserved.
+  Output output = Output::Ascc;
+  enum class QueryPoints { Voxel, Particles };
+  // Voxel: the coarse scales are voxel-lattice points (cconv.md 5). Particles: per cell of the same lattice
+  // (size voxel_size * stride, centred on the mean of all points) the point of lowest index in [x*; b].
+  QueryPoints query_points = QueryPoints::Voxel;
+  // The boundary features [1, n] also enter every trunk layer: a CConv from the boundary particles onto each
+  // output scale s (radius particle_radii[s]), added to the layer's sum.
+  bool boundary_all_layers = false;
 };
 
 }  // namespace dmcf

@@ -1,0 +1,15 @@
+# Paper Table 2 ablation on WBC-SPH: a single scale (the particles only; scale-0 widths of the reference).
+model:
+  name: dmcf
+  dim: 2
+  layer_channels: [[8], [16], [32], [32], [32]]
+  out_channels: 2
+  conv_kernel: [1, 8, 8]
+  ascc_kernel: [1, 8, 8]
+  strides: [1]
+  particle_radii: [0.01]
+  voxel_size: [0.005, 0.005, 0]
+  dt: 0.0025
+  out_scale: [6.25e-6, 6.25e-6, 0]
+  use_acc: true
+  gravity_transform: true
