@@ -23,8 +23,9 @@ struct StepResult {
   at::Tensor positions;        // [N, dim] x_{t+1}
   at::Tensor velocities;       // [N, dim] (x_{t+1} - x_t) / dt
   at::Tensor fluid_neighbors;  // [N] int64: fluid neighbours within radius() (self included), for the loss
-  at::Tensor corrections;      // dmcf: the ASCC corrections [N + Nb_cropped, 3], boundary rows included
-                               // (they sum to zero); undefined for models without one
+  at::Tensor corrections;      // dmcf: the output layer's corrections, [N + Nb_cropped, 3] with boundary rows
+                               // for ASCC (they sum to zero), [N, 3] for model.output: cconv; undefined for
+                               // the baselines
 };
 
 class StepModel : public torch::nn::Module {

@@ -287,7 +287,7 @@ TEST_CASE("CConv: corrections of a random model do not sum to zero (DMCF's do) o
   CHECK(dmcf_sum < 1e-5);
 }
 
-TEST_CASE("Model config: keys depend on model.name; unknown keys and names are errors", "[train]") {
+TEST_CASE("Model config: keys depend on model.name, unknown keys and names are errors", "[train]") {
   using dmcf::config::parse_config;
   const auto error = [](const std::string& text) {
     try {

@@ -51,7 +51,7 @@ TEST_CASE("DMCF: parameter counts of the shipped configs equal the reference che
   CHECK(parameter_count(*defaults) == 537376);
 }
 
-TEST_CASE("DMCF: corrections sum to zero over fluid and boundary; no walls conserve momentum", "[train]") {
+TEST_CASE("DMCF: corrections sum to zero over fluid and boundary, so no walls conserve momentum", "[train]") {
   at::manual_seed(11);
   dmcf::DmcfOptions o;
   o.out_scale = {1, 1, 0};  // unit scale so that the corrections are O(1) and the relative test is meaningful

@@ -217,7 +217,7 @@ TEST_CASE("a training step's gradient equals float64 central differences", "[tra
   CHECK(checked >= 12);
 }
 
-TEST_CASE("dmcf train: the loss decreases; the run directory has config, metrics, checkpoints and model", "[train]") {
+TEST_CASE("dmcf train: the loss decreases, the run directory has config, metrics, checkpoints and model", "[train]") {
   const fs::path cfg = write_config("e2e.yaml",
                                     "  iterations: 40\n  batch_size: 2\n  lr: 3e-3\n  lr_boundaries: []\n"
                                     "  window: [2]\n  window_boundaries: []\n  wmax: [0]\n  wmax_boundaries: []\n"
@@ -275,7 +275,7 @@ TEST_CASE("dmcf train --resume continues bit-exactly", "[train]") {
   fs::remove(cfg);
 }
 
-TEST_CASE("dmcf train: SIGINT writes a checkpoint and exits; a non-finite loss stops naming the iteration", "[train]") {
+TEST_CASE("dmcf train: SIGINT writes a checkpoint and exits, a non-finite loss stops naming the iteration", "[train]") {
   const fs::path cfg = write_config("long.yaml", "  iterations: 100000\n  window: [1]\n  window_boundaries: []\n"
                                                  "  wmax: [0]\n  wmax_boundaries: []\n  validate_every: 0\n");
   const fs::path run = temp("run-sigint");
@@ -313,7 +313,7 @@ TEST_CASE("dmcf train: SIGINT writes a checkpoint and exits; a non-finite loss s
   fs::remove(cfg);
 }
 
-TEST_CASE("train config: unknown keys name the nearest valid key; --set overrides and is checked", "[train]") {
+TEST_CASE("train config: unknown keys name the nearest valid key, --set overrides and is checked", "[train]") {
   const std::string text = std::string(kModel) + "train:\n  iteratons: 5\n";
   CHECK_THROWS_WITH(dmcf::config::parse_config(text, "c.yaml"),
                     Catch::Contains("c.yaml:11: unknown key 'train.iteratons'; the nearest valid key is 'iterations'"));
