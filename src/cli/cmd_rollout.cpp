@@ -19,7 +19,7 @@ int cmd_rollout(const Args& args) {
       "  rolls the model (a model file or an exported TorchScript file) out on every trajectory of the split,\n"
       "  from the first frame it can start from, fed its own output; non-fluid particles keep their ground\n"
       "  truth. Writes OUT/rollout.h5 (groups 00000, ...: position, ground_truth, particle_type, fluid,\n"
-      "  boundary; frame 0 is the ground-truth start).\n"
+      "  boundary; frame 0 is the ground-truth start). --steps past the data's end rolls on without ground_truth.\n"
       "  --model M           the model\n") + eval::kCommonFlagsHelp;
   eval::CommonFlags f;
   std::string model;

@@ -172,25 +172,32 @@ FrameMetrics frame_metrics(const Rollout& r, double dt, const MetricOptions& o) 
   const at::Tensor VG = (G.slice(0, 1) - G.slice(0, 0, T - 1)).div(dt).contiguous();
   const metrics::Trajectory vpred{VP.data_ptr<float>(), T - 1, n, dim}, vgt{VG.data_ptr<float>(), T - 1, n, dim};
 
+  // Frames in parallel (the metrics' own parallel regions then run serially inside): on small sets one parallel
+  // region per rollout instead of several per frame.
   auto& v = m.values;
-  for (int64_t f = 0; f < frames; ++f) {
-    const metrics::Points p = pred.frame(f), g = gt.frame(f);
-    v[kMeanDistance][std::size_t(f)] = metrics::mean_distance(p, g);
-    v[kMse][std::size_t(f)] = metrics::mse(p, g);
-    if (evaluated_frame(f, o.emd_every, T)) {
-      const auto e = metrics::emd(p, g);
-      v[kEmd][std::size_t(f)] = e.value;
-      m.emd_exact = m.emd_exact && e.exact;
+  std::vector<uint8_t> exact(std::size_t(frames), 1);
+  at::parallel_for(0, frames, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t f = begin; f < end; ++f) {
+      const std::size_t i = std::size_t(f);
+      const metrics::Points p = pred.frame(f), g = gt.frame(f);
+      v[kMeanDistance][i] = metrics::mean_distance(p, g);
+      v[kMse][i] = metrics::mse(p, g);
+      if (evaluated_frame(f, o.emd_every, T)) {
+        const auto e = metrics::emd(p, g);
+        v[kEmd][i] = e.value;
+        exact[i] = e.exact;
+      }
+      if (evaluated_frame(f, o.sinkhorn_every, T)) {
+        const auto ps = gather(p, subset), gs = gather(g, subset);
+        const int64_t k = int64_t(subset.size());
+        v[kSinkhorn][i] = metrics::sinkhorn({ps.data(), k, dim}, {gs.data(), k, dim});
+      }
+      v[kChamfer][i] = metrics::chamfer(p, g).value;
+      if (f >= 1) v[kVelKl][i] = metrics::vel_kl(vpred.frame(f - 1), vgt.frame(f - 1));
+      v[kMaxDensity][i] = metrics::max_density_error(p, g, boundary, o.r0);
     }
-    if (evaluated_frame(f, o.sinkhorn_every, T)) {
-      const auto ps = gather(p, subset), gs = gather(g, subset);
-      const int64_t k = int64_t(subset.size());
-      v[kSinkhorn][std::size_t(f)] = metrics::sinkhorn({ps.data(), k, dim}, {gs.data(), k, dim});
-    }
-    v[kChamfer][std::size_t(f)] = metrics::chamfer(p, g).value;
-    if (f >= 1) v[kVelKl][std::size_t(f)] = metrics::vel_kl(vpred.frame(f - 1), vgt.frame(f - 1));
-    v[kMaxDensity][std::size_t(f)] = metrics::max_density_error(p, g, boundary, o.r0);
-  }
+  });
+  m.emd_exact = std::all_of(exact.begin(), exact.end(), [](uint8_t e) { return e != 0; });
   if (frames >= 3) {
     const at::Tensor gd = r.gravity.to(at::kDouble).contiguous();
     const std::vector<double> gravity(gd.data_ptr<double>(), gd.data_ptr<double>() + gd.numel());

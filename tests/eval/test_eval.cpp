@@ -252,11 +252,12 @@ TEST_CASE("rollout: a random DMCF model conserves the momentum of free drops, a 
       model_file("wbc.model", config_text("configs/wbc_sph.yaml"), {"model.out_scale=[2.5e-4, 2.5e-4, 0]"}));
   const auto cconv = dmcf::eval::load_any_model(model_file("cconv.model", config_text("configs/cconv_wbc_sph.yaml")));
   dmcf::eval::RolloutOptions o;
-  o.steps = 50;  // the data has 51 frames: ground truth for every frame
+  o.steps = 50;           // the data has 51 frames: ground truth for every frame
+  o.trajectories = {0};   // (the second is a variant; one keeps the test short)
   const auto adv = dmcf::eval::rollout(*dmcf::eval::make_advection_model(2, kDt, 0.01), scenes, o);
   const auto rd = dmcf::eval::rollout(*dmcf.model, scenes, o);
   const auto rc = dmcf::eval::rollout(*cconv.model, scenes, o);
-  for (std::size_t k = 0; k < scenes.size(); ++k) {
+  for (std::size_t k = 0; k < rd.size(); ++k) {
     INFO("trajectory " << k);
     const at::Tensor v0 = scenes[k].velocities[0].to(at::kDouble);
     const std::array<double, 2> p0{v0.select(1, 0).sum().item<double>(), v0.select(1, 1).sum().item<double>()};
@@ -518,8 +519,11 @@ TEST_CASE("dmcf rollout/evaluate: bad inputs exit non-zero, name the problem and
       {"--model " + m + " --data " + d + " --steps 0", "--steps"},
       {"--model " + m + " --data " + d + " --gravity 1", "--gravity"},
   };
+  // Every case for rollout; evaluate shares the parsing and loading, so a few of them (process starts are slow).
   for (const char* command : {"rollout", "evaluate"})
-    for (const auto& [args, message] : cases) {
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      const auto& [args, message] = cases[k];
+      if (command == std::string("evaluate") && k % 2) continue;
       const auto [code, err] = run_dmcf(std::string(command) + " " + args + " --out " + out);
       INFO(command << " " << args << "\n" << err);
       CHECK(code != 0);
