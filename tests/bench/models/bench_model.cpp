@@ -1,14 +1,20 @@
-// ms per step of the DMCF model (random weights) on a block of fluid in a walled box: the WaterRamps config
-// with ~2.3k fluid particles and the WBC-SPH config with 15k, median of repeated steps after warm-up.
+// ms per step of the DMCF model (random weights, no gradient) at the WaterRamps size (2304 fluid particles)
+// and the WBC-SPH size (15000), median of repeated steps after warm-up. The scene is the one of `dmcf bench`:
+// a block of fluid at the model's spacing radius()/2 in the corner of a square tank with 1200 wall samples.
+// Built the same way from an older commit, it gives the before/after ratio in one run on a shared machine.
 //
 //   build/bin/bench_model [--threads N] [--steps S]
+// The CPU-time column is the median over the timed and warm-up steps.
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
+#include <vector>
 
 #include "bench/median_ms.h"
 #include "config/config.h"
@@ -16,29 +22,50 @@
 
 namespace {
 
-// One layer of boundary samples on the walls of [0, size]^2 at `spacing`, normals pointing inwards.
-std::pair<at::Tensor, at::Tensor> box_walls(double size, double spacing) {
-  const int64_t n = static_cast<int64_t>(size / spacing);
-  const at::Tensor t = at::arange(n).to(at::kFloat) * spacing, lo = at::zeros({n}), hi = at::full({n}, size);
-  const at::Tensor points = at::cat({at::stack({t, lo}, 1), at::stack({t, hi}, 1), at::stack({lo, t}, 1),
-                                     at::stack({hi, t}, 1)});
-  const at::Tensor normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1),
-                                      at::stack({lo + 1, lo}, 1), at::stack({lo - 1, lo}, 1)});
-  return {points, normals};
+// n fluid particles on a square lattice at `spacing` in the lower-left corner of a tank of side 150 spacings
+// (walls: 1200 samples at spacing / 2, normals inwards).
+dmcf::SceneState tank_scene(int64_t n, double spacing) {
+  const int64_t cols = static_cast<int64_t>(std::ceil(std::sqrt(double(n))));
+  const at::Tensor i = at::arange(n);
+  const at::Tensor x = at::stack({i.remainder(cols), i.div(cols, "floor")}, 1).to(at::kFloat) * spacing + spacing;
+  const int64_t m = 300;
+  const double side = m * spacing / 2;
+  const at::Tensor t = at::arange(m).to(at::kFloat) * (spacing / 2), lo = at::zeros({m}), hi = at::full({m}, side);
+  dmcf::SceneState s;
+  s.positions = x;
+  s.velocities = at::randn(x.sizes()) * 0.1;
+  s.gravity = at::tensor({0.0f, -9.81f});
+  s.boundary = at::cat({at::stack({t, lo}, 1), at::stack({t, hi}, 1), at::stack({lo, t}, 1), at::stack({hi, t}, 1)});
+  s.boundary_normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1), at::stack({lo + 1, lo}, 1),
+                                at::stack({lo - 1, lo}, 1)});
+  return s;
 }
 
-void bench(const char* config, int64_t nx, int64_t ny, double spacing, int steps) {
+// CPU time of all threads: on a loaded machine it tracks the work done better than wall time (with one thread
+// it is that thread's work; with more it includes OpenMP's spin-waiting).
+double process_cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+
+void bench(const char* config, int64_t n, int steps) {
   const auto c = dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/" + config);
-  dmcf::Dmcf model = dmcf::build_model(c);
+  const dmcf::ModelPtr model = dmcf::build_model(c);
   torch::NoGradGuard no_grad;
-  const at::Tensor x =
-      at::stack(at::meshgrid({at::arange(nx), at::arange(ny)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat) * spacing +
-      0.1;
-  const at::Tensor v = at::randn(x.sizes()) * 0.1, g = at::tensor({0.0f, -9.81f});
-  const auto [b, n] = box_walls(1.5, spacing / 2);
-  const double ms = dmcf::bench::median_ms([&] { model->forward(x, v, g, b, n); }, steps);
-  std::printf("| %s | %lld | %lld | %.1f |\n", config, static_cast<long long>(x.size(0)),
-              static_cast<long long>(b.size(0)), ms);
+  const dmcf::SceneState s = tank_scene(n, model->radius() / 2);
+  std::vector<double> cpu;
+  const double ms = dmcf::bench::median_ms(
+      [&] {
+        const double t0 = process_cpu_ms();
+        model->step(s);
+        cpu.push_back(process_cpu_ms() - t0);
+      },
+      steps);
+  std::nth_element(cpu.begin(), cpu.begin() + cpu.size() / 2, cpu.end());
+  std::printf("| %s | %lld | %lld | %.1f | %.1f |\n", config, static_cast<long long>(n),
+              static_cast<long long>(s.boundary.size(0)), ms, cpu[cpu.size() / 2]);
+  std::fflush(stdout);
 }
 
 }  // namespace
@@ -58,8 +85,8 @@ int main(int argc, char** argv) {
   at::set_num_threads(threads);
   at::manual_seed(0);
   std::printf("DMCF step, random weights, %d threads, median of %d steps\n\n", threads, steps);
-  std::printf("| config | fluid | boundary | ms per step |\n|---|---|---|---|\n");
-  bench("water_ramps.yaml", 48, 48, 0.01, steps);
-  bench("wbc_sph.yaml", 125, 120, 0.01, steps);
+  std::printf("| config | fluid | boundary | ms per step | CPU ms per step |\n|---|---|---|---|---|\n");
+  bench("water_ramps.yaml", 2304, steps);
+  bench("wbc_sph.yaml", 15000, steps);
   return 0;
 }
