@@ -1,10 +1,188 @@
-// PLACEHOLDER while being written; replaced by its owner.
+// `dmcf bench --model M | --config C ...`: ms per frame of a model (median of repeated steps after warm-up, no
+// gradient) and of the SPH solver on the same generated scene, side by side.
+//
+// The scene, per fluid particle count N: a block of fluid on the lattice at the model's particle spacing
+// radius() / 2, resting in the lower corner of a square (cubic) tank, under gravity. The model reads the tank's
+// surface samples as its boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
+#include <ATen/Parallel.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
+#include "config/config.h"
+#include "models/model_file.h"
+#include "sph/solver.h"
 
 namespace dmcf::cli {
+namespace {
 
-int cmd_bench(const Args&) { throw std::runtime_error("dmcf bench: not built yet"); }
+const char* const kUsage =
+    "usage: dmcf bench (--model M | --config C) [--particles N[,N...]] [--steps K] [--sph-frames F]\n"
+    "                  [--threads T]\n"
+    "  --model M         a model file (dmcf init, import-tf, train)\n"
+    "  --config C        a model config: the model with random weights\n"
+    "  --particles N,..  fluid particle counts, default 2304,15000 (the WaterRamps and WBC-SPH sizes)\n"
+    "  --steps K         timed model steps per size (median reported), default 10\n"
+    "  --sph-frames F    timed SPH frames per size (median reported), default 5; 0 skips the solver\n"
+    "  --threads T       CPU threads, default 2\n"
+    "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+long to_long(const std::string& flag, const std::string& v, long lo) {
+  char* end = nullptr;
+  errno = 0;
+  const long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end || errno || x < lo)
+    throw UsageError(flag + ": expected an integer >= " + std::to_string(lo) + ", found '" + v + "'");
+  return x;
+}
+
+std::vector<long> to_counts(const std::string& flag, const std::string& v) {
+  std::vector<long> counts;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = v.find(',', start);
+    counts.push_back(to_long(flag, v.substr(start, comma - start), 1));
+    if (comma == std::string::npos) return counts;
+    start = comma + 1;
+  }
+}
+
+// Median of fn's wall time in ms over `reps` runs after `warmup` runs.
+template <typename F>
+double median_ms(F&& fn, int warmup, int reps) {
+  for (int i = 0; i < warmup; ++i) fn();
+  std::vector<double> t;
+  for (int i = 0; i < reps; ++i) {
+    const auto a = std::chrono::steady_clock::now();
+    fn();
+    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+  }
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
+// The tank: side = max(the length that carries ~1200 surface samples, twice the fluid block's width).
+sph::Scene tank_scene(int dim, long n, double dx) {
+  const long cols = std::max(1L, static_cast<long>(std::ceil(std::pow(double(n), 1.0 / dim) - 1e-9)));
+  const long layers = (n + cols * (dim == 3 ? cols : 1) - 1) / (cols * (dim == 3 ? cols : 1));
+  const long side = std::max(dim == 2 ? 300L : 14L, 2 * cols);
+  sph::Scene s;
+  s.name = "bench";
+  s.dim = dim;
+  for (int a = 0; a < dim; ++a) s.domain[a] = {0, double(side) * dx};
+  s.gravity[1] = -9.81;
+  sph::Shape block;
+  for (int a = 0; a < dim; ++a) block.half[a] = 0.5 * dx * double(a == 1 ? layers : cols);  // y is up
+  block.center = block.half;
+  s.fluids.push_back({block, {}});
+  return s;
+}
+
+at::Tensor as_tensor(const std::vector<double>& v, int dim) {
+  return at::tensor(v, at::kDouble).view({-1, dim}).to(at::kFloat);
+}
+
+struct Row {
+  long fluid, boundary;
+  double model_ms, sph_ms;
+};
+
+Row bench_size(StepModel& model, long n, int steps, int sph_frames) {
+  const int dim = model.dim();
+  const double dx = model.radius() / 2;
+  const sph::Scene scene = tank_scene(dim, n, dx);
+  sph::SolverParams params;
+  params.dx = dx;
+  const sph::ParticleSetup setup = sph::sample_scene(scene, dx, params.wall_layers);
+  SceneState s;
+  s.positions = as_tensor(setup.fluid, dim);
+  s.velocities = at::zeros_like(s.positions);
+  s.gravity = at::tensor(std::vector<double>(scene.gravity.begin(), scene.gravity.begin() + dim)).to(at::kFloat);
+  s.boundary = as_tensor(setup.boundary, dim);
+  s.boundary_normals = as_tensor(setup.boundary_normal, dim);
+  Row r{s.positions.size(0), s.boundary.size(0), 0, NAN};
+  {
+    torch::NoGradGuard no_grad;
+    r.model_ms = median_ms([&] { model.step(s); }, 2, steps);
+  }
+  if (sph_frames > 0) {
+    sph::Simulation sim(scene, params);
+    r.sph_ms = median_ms([&] { sim.advance(model.dt()); }, 2, sph_frames);
+  }
+  return r;
+}
+
+}  // namespace
+
+int cmd_bench(const Args& args) {
+  std::string model_path, config_path;
+  std::vector<long> counts;
+  long steps = 10, sph_frames = 5, threads = 2;
+  try {
+    for (size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      if (a == "--help" || a == "-h") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      }
+      if (a != "--model" && a != "--config" && a != "--particles" && a != "--steps" && a != "--sph-frames" &&
+          a != "--threads")
+        throw UsageError("unexpected argument '" + a + "'");
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      const std::string& v = args[++i];
+      if (a == "--model") model_path = v;
+      else if (a == "--config") config_path = v;
+      else if (a == "--particles") {
+        const auto more = to_counts(a, v);
+        counts.insert(counts.end(), more.begin(), more.end());
+      } else if (a == "--steps") steps = to_long(a, v, 1);
+      else if (a == "--sph-frames") sph_frames = to_long(a, v, 0);
+      else threads = to_long(a, v, 1);
+    }
+    if (model_path.empty() == config_path.empty()) throw UsageError("give one of --model and --config");
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "dmcf bench: %s\n%s", e.what(), kUsage);
+    return 2;
+  }
+  if (counts.empty()) counts = {2304, 15000};
+  at::set_num_threads(static_cast<int>(threads));
+  ModelPtr model;
+  std::string name;
+  if (!model_path.empty()) {
+    model = load_model(model_path).model;
+    name = model_path;
+  } else {
+    torch::manual_seed(0);
+    model = build_model(config::load_config(config_path));
+    name = config_path + " (random weights)";
+  }
+  model->eval();
+  std::printf("%s: %dD, spacing %g, dt %g s; %ld threads; median of %ld model steps and %ld SPH frames\n\n",
+              name.c_str(), model->dim(), model->radius() / 2, model->dt(), threads, steps, sph_frames);
+  std::printf("| fluid | boundary | model ms/frame | SPH ms/frame | model/SPH |\n|---|---|---|---|---|\n");
+  for (const long n : counts) {
+    const Row r = bench_size(*model, n, static_cast<int>(steps), static_cast<int>(sph_frames));
+    if (sph_frames > 0)
+      std::printf("| %ld | %ld | %.1f | %.1f | %.3f |\n", r.fluid, r.boundary, r.model_ms, r.sph_ms,
+                  r.model_ms / r.sph_ms);
+    else
+      std::printf("| %ld | %ld | %.1f | - | - |\n", r.fluid, r.boundary, r.model_ms);
+    std::fflush(stdout);
+  }
+  return 0;
+}
 
 }  // namespace dmcf::cli
