@@ -2,7 +2,6 @@
 #include <torch/library.h>
 
 #include "cpu/conv_common.h"
-#include "cpu/corner_cache.h"
 
 namespace dmcf::cpu {
 namespace {
@@ -24,16 +23,11 @@ struct CConvInputs {
     return {out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(), nullptr};
   }
 
-  // Shared with earlier calls on the same tensors (corner_cache.h).
   template <typename T, typename Index>
-  std::shared_ptr<const EdgeCorners<T>> corners(const FilterGeometry<T>& g, bool normalize) const {
-    const CornerKeyTensors key{{out_positions, inp_positions, inp_importance, index, importance, splits}, extents};
-    return shared_corners<T>(key, g, normalize, [&] {
-      return compute_corners<T, Index>(g, out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(),
-                                       out_positions.data_ptr<T>(), inp_positions.data_ptr<T>(),
-                                       make_extents<T>(extents), data_or_null<T>(importance),
-                                       data_or_null<T>(inp_importance), normalize);
-    });
+  EdgeCorners<T> corners(const FilterGeometry<T>& g, bool normalize) const {
+    return compute_corners<T, Index>(g, out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(),
+                                     out_positions.data_ptr<T>(), inp_positions.data_ptr<T>(), make_extents<T>(extents),
+                                     data_or_null<T>(importance), data_or_null<T>(inp_importance), normalize);
   }
 };
 
@@ -54,8 +48,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
-      const auto shared = in.corners<T, Index>(g, normalize);
-      const EdgeCorners<T>& corners = *shared;
+      const auto corners = in.corners<T, Index>(g, normalize);
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
       apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
@@ -91,8 +84,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       const auto list = in.list<Index>();
-      const auto shared = in.corners<T, Index>(g, normalize);
-      const EdgeCorners<T>& corners = *shared;
+      const auto corners = in.corners<T, Index>(g, normalize);
       const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout), cells = g.num_cells();
       // Many rows reading few sources (a coarse-to-fine convolution): group the filter gradient by source.
       const bool by_source = need_filters_grad && reads_few_sources(corners, list.rows, s.num_inp, cells);

@@ -32,57 +32,41 @@ using impl::FilterGeometry;
 
 // An array whose memory goes back to a per-thread free list instead of the allocator: repeated operator
 // calls then reuse pages that are already mapped (a fresh page costs a fault on first touch, which was
-// ~10% of a forward). Contents are unspecified on acquisition: nothing is zero-filled or copied.
+// ~10% of a forward). Contents are unspecified on acquisition.
 template <typename T>
 class ReusedArray {
  public:
   ReusedArray() = default;
   explicit ReusedArray(size_t n) {
     auto& pool = free_list();
-    auto best = pool.end();  // the smallest free buffer that holds n values
-    for (auto it = pool.begin(); it != pool.end(); ++it)
-      if (it->size >= n && (best == pool.end() || it->size < best->size)) best = it;
-    if (best != pool.end()) {
-      buf_ = std::move(*best);
-      pool.erase(best);
-    } else {
-      buf_ = {std::unique_ptr<T[]>(new T[n]), n};
+    if (!pool.empty()) {
+      data_ = std::move(pool.back());
+      pool.pop_back();
     }
+    if (data_.size() < n) data_.resize(n);
   }
-  ReusedArray(ReusedArray&& o) noexcept : buf_(std::exchange(o.buf_, {})) {}
+  ReusedArray(ReusedArray&& o) noexcept : data_(std::exchange(o.data_, {})) {}
   ReusedArray& operator=(ReusedArray&& o) noexcept {
     if (this != &o) {
       release();
-      buf_ = std::exchange(o.buf_, {});
+      data_ = std::exchange(o.data_, {});
     }
     return *this;
   }
   ~ReusedArray() { release(); }
-  T& operator[](int64_t i) { return buf_.data[i]; }
-  const T& operator[](int64_t i) const { return buf_.data[i]; }
-  const T* data() const { return buf_.data.get(); }
+  T& operator[](int64_t i) { return data_[i]; }
+  const T& operator[](int64_t i) const { return data_[i]; }
+  const T* data() const { return data_.data(); }
 
  private:
-  struct Buffer {
-    std::unique_ptr<T[]> data;
-    size_t size = 0;
-  };
-  // Free buffers kept per thread; beyond this many the smallest goes back to the allocator.
-  static constexpr size_t kPoolSize = 16;
-
   void release() {
-    if (!buf_.data) return;
-    auto& pool = free_list();
-    pool.push_back(std::exchange(buf_, {}));
-    if (pool.size() > kPoolSize)
-      pool.erase(std::min_element(pool.begin(), pool.end(),
-                                  [](const Buffer& a, const Buffer& b) { return a.size < b.size; }));
+    if (data_.capacity()) free_list().push_back(std::exchange(data_, {}));
   }
-  static std::vector<Buffer>& free_list() {
-    thread_local std::vector<Buffer> pool;
+  static std::vector<std::vector<T>>& free_list() {
+    thread_local std::vector<std::vector<T>> pool;
     return pool;
   }
-  Buffer buf_;
+  std::vector<T> data_;
 };
 
 // Interpolation corners of every edge, scales folded into the weights.
