@@ -1,6 +1,6 @@
 // ms per step of the DMCF model (random weights, no gradient) at the WaterRamps size (2304 fluid particles)
-// and the WBC-SPH size (15000), median of repeated steps after warm-up. The scene is the one of `dmcf bench`:
-// a block of fluid at the model's spacing radius()/2 in the corner of a square tank with 1200 wall samples.
+// and the WBC-SPH size (15000), median of repeated steps after warm-up. The scene is scene::tank: a block of
+// fluid at the model's spacing radius()/2 in the corner of a square tank with 1200 wall samples.
 // Built the same way from an older commit, it gives the before/after ratio in one run on a shared machine.
 //
 //   build/bin/bench_model [--threads N] [--steps S]
@@ -19,27 +19,9 @@
 #include "bench/median_ms.h"
 #include "config/config.h"
 #include "models/model_file.h"
+#include "scene/scene.h"
 
 namespace {
-
-// n fluid particles on a square lattice at `spacing` in the lower-left corner of a tank of side 150 spacings
-// (walls: 1200 samples at spacing / 2, normals inwards).
-dmcf::SceneState tank_scene(int64_t n, double spacing) {
-  const int64_t cols = static_cast<int64_t>(std::ceil(std::sqrt(double(n))));
-  const at::Tensor i = at::arange(n);
-  const at::Tensor x = at::stack({i.remainder(cols), i.div(cols, "floor")}, 1).to(at::kFloat) * spacing + spacing;
-  const int64_t m = 300;
-  const double side = m * spacing / 2;
-  const at::Tensor t = at::arange(m).to(at::kFloat) * (spacing / 2), lo = at::zeros({m}), hi = at::full({m}, side);
-  dmcf::SceneState s;
-  s.positions = x;
-  s.velocities = at::randn(x.sizes()) * 0.1;
-  s.gravity = at::tensor({0.0f, -9.81f});
-  s.boundary = at::cat({at::stack({t, lo}, 1), at::stack({t, hi}, 1), at::stack({lo, t}, 1), at::stack({hi, t}, 1)});
-  s.boundary_normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1), at::stack({lo + 1, lo}, 1),
-                                at::stack({lo - 1, lo}, 1)});
-  return s;
-}
 
 // CPU time of all threads: on a loaded machine it tracks the work done better than wall time (with one thread
 // it is that thread's work; with more it includes OpenMP's spin-waiting).
@@ -53,7 +35,7 @@ void bench(const char* config, int64_t n, int steps) {
   const auto c = dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/" + config);
   const dmcf::ModelPtr model = dmcf::build_model(c);
   torch::NoGradGuard no_grad;
-  const dmcf::SceneState s = tank_scene(n, model->radius() / 2);
+  const dmcf::SceneState s = dmcf::scene::tank(n, model->radius() / 2, 1, model->dt()).state(0, 1);
   std::vector<double> cpu;
   const double ms = dmcf::bench::median_ms(
       [&] {
