@@ -122,6 +122,10 @@ void save_checkpoint(const fs::path& run, int64_t iteration, int world_size, Ste
   for (std::size_t k = 0; k + std::size_t(keep) < all.size(); ++k) fs::remove(all[k]);
 }
 
+std::runtime_error unusable(const std::string& what, const c10::Error& e) {
+  return std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+}
+
 // Restores the state (`what` names its source in errors); checkpoints from before world_size count as 1.
 int64_t load_state(torch::serialize::InputArchive& archive, const std::string& what, int world_size,
                    StepModel& model, torch::optim::Adam& optimizer) {
@@ -131,7 +135,7 @@ int64_t load_state(torch::serialize::InputArchive& archive, const std::string& w
     archive.read("iteration", iteration);
     archive.try_read("world_size", written_by);
   } catch (const c10::Error& e) {
-    throw std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+    throw unusable(what, e);
   }
   if (written_by.toInt() != world_size)
     throw std::runtime_error(what + ": --resume: the run was trained by " + std::to_string(written_by.toInt()) +
@@ -143,7 +147,7 @@ int64_t load_state(torch::serialize::InputArchive& archive, const std::string& w
     model.load(params);
     optimizer.load(state);
   } catch (const c10::Error& e) {
-    throw std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+    throw unusable(what, e);
   }
   return iteration.toInt();
 }
@@ -153,7 +157,7 @@ int64_t load_checkpoint(const fs::path& path, int world_size, StepModel& model, 
   try {
     archive.load_from(path.string());
   } catch (const c10::Error& e) {
-    throw std::runtime_error(path.string() + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+    throw unusable(path.string(), e);
   }
   return load_state(archive, path.string(), world_size, model, optimizer);
 }

@@ -124,7 +124,7 @@ struct Rank {
 
 Rank start_rank(int rank, int port, int timeout_s, const std::vector<std::string>& args) {
   Rank r;
-  r.err = temp("rank" + std::to_string(rank) + ".err");
+  r.err = temp("port" + std::to_string(port) + "-rank" + std::to_string(rank) + ".err");
   r.pid = fork();
   REQUIRE(r.pid >= 0);
   if (r.pid == 0) {
@@ -266,31 +266,42 @@ TEST_CASE("dmcf train on 2 processes: SIGINT on rank 1 stops both and rank 0 wri
 }
 
 TEST_CASE("dmcf train on 2 processes: a killed or frozen rank makes rank 0 exit non-zero with a message", "[train]") {
-  const fs::path cfg = write_config("kill.yaml", kLong), out = temp("run-kill");
-  const std::vector<std::string> args{"train", "--threads", "1", "--config", cfg.string(), "--data", tiny_data(),
-                                      "--out", out.string()};
-  for (const int sig : {SIGKILL, SIGSTOP}) {
-    INFO((sig == SIGKILL ? "SIGKILL" : "SIGSTOP"));
-    fs::remove_all(out);
-    const int timeout = sig == SIGKILL ? 10 : 4;
+  // Both cases at once, each a pair of ranks on its own port and run directory.
+  struct Case {
+    int sig, timeout;
+    fs::path out;
+    Rank r0, r1;
+  };
+  const fs::path cfg = write_config("kill.yaml", kLong);
+  std::vector<Case> cases{{SIGKILL, 10, temp("run-kill"), {}, {}}, {SIGSTOP, 4, temp("run-stop"), {}, {}}};
+  for (auto& k : cases) {
+    fs::remove_all(k.out);
+    const std::vector<std::string> args{"train", "--threads", "1", "--config", cfg.string(), "--data", tiny_data(),
+                                        "--out", k.out.string()};
     const int port = free_port();
-    const Rank r0 = start_rank(0, port, timeout, args), r1 = start_rank(1, port, timeout, args);
-    CHECK(wait_for_rows(out / "metrics.csv", 1, 30));
-    kill(r1.pid, sig);
+    k.r0 = start_rank(0, port, k.timeout, args);
+    k.r1 = start_rank(1, port, k.timeout, args);
+  }
+  for (auto& k : cases) {
+    CHECK(wait_for_rows(k.out / "metrics.csv", 1, 30));
+    kill(k.r1.pid, k.sig);
+  }
+  for (auto& k : cases) {
+    INFO((k.sig == SIGKILL ? "SIGKILL" : "SIGSTOP"));
     const auto t0 = std::chrono::steady_clock::now();
-    const int s0 = wait_rank(r0, timeout + 10);
+    const int s0 = wait_rank(k.r0, k.timeout + 10);
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    kill(r1.pid, SIGKILL);
-    waitpid(r1.pid, nullptr, 0);
-    const std::string err = read(r0.err);
+    kill(k.r1.pid, SIGKILL);
+    waitpid(k.r1.pid, nullptr, 0);
+    const std::string err = read(k.r0.err);
     INFO("rank 0 (" << took << " s): " << err);
     REQUIRE(s0 != -1);  // it exited by itself
     CHECK((WIFEXITED(s0) && WEXITSTATUS(s0) == 1));
     CHECK_THAT(err, Catch::Contains("rank 0 of 2") && Catch::Contains("failed") &&
                         Catch::Contains("DMCF_DIST_TIMEOUT"));
-    fs::remove(r0.err);
-    fs::remove(r1.err);
+    fs::remove(k.r0.err);
+    fs::remove(k.r1.err);
+    fs::remove_all(k.out);
   }
-  fs::remove_all(out);
   fs::remove(cfg);
 }
