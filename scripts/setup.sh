@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libhdf5-dev libnanoflann-dev libyaml-cpp-dev catch2
   nlohmann-json3-dev libmsgpack-cxx-dev libzstd-dev zlib1g-dev
   clang libclang-rt-14-dev
-  python3-torch python3-numpy
+  python3-torch python3-numpy libgloo-dev
   libcairo2-dev libgif-dev fonts-dejavu-core
 )
 

@@ -421,7 +421,7 @@ TEST_CASE("rollout protocols: input noise per particle and subsampling with scal
   CHECK(at::allclose(r2[0].position, r0[0].position.index_select(1, kept), 0, 1e-6));
 }
 
-TEST_CASE("metrics of a rollout against itself are 0; against a shifted copy the shift", "[eval]") {
+TEST_CASE("metrics of a rollout against itself are 0, against a shifted copy the shift", "[eval]") {
   // Exactly representable ballistic motion (no gravity): finite-difference velocities are exact.
   dmcf::eval::Rollout r;
   r.group = "00000";
