@@ -18,6 +18,9 @@ configure() {  # configure DIR BUILD_TYPE: Ninja for new build directories, else
 
 configure "$build" Release
 cmake --build "$build" -j "$jobs"
+# ctest runs $jobs test processes at once, each with 2 OpenMP threads: with libgomp's default spin-waiting
+# they starve each other (5-7x slower steps measured on 2 busy cores), so waiting threads sleep.
+export OMP_WAIT_POLICY=passive
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 
 # The operator and module tests under the sanitizers; the Python check loads an uninstrumented interpreter,
