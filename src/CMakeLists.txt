@@ -2,6 +2,7 @@
 add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp
+  models/layers.cpp
   models/dmcf.cpp
   models/cconv.cpp
   models/pointnet.cpp

@@ -1,10 +1,11 @@
 #include "models/cconv.h"
 
-#include <torch/nn/init.h>
 #include <torch/torch.h>
 
 #include <stdexcept>
 #include <string>
+
+#include "models/layers.h"
 
 namespace dmcf {
 namespace {
@@ -28,21 +29,6 @@ ContinuousConv make_conv(const CconvOptions& o, int64_t cin, int64_t cout, bool 
                             .align_corners(true)
                             .normalize(false)
                             .ignore_query_points(ignore_query_points));
-}
-
-// Dense layers of the reference (Keras defaults): Glorot-uniform weights, zero bias.
-torch::nn::Linear glorot_dense(int64_t cin, int64_t cout) {
-  torch::nn::Linear d(cin, cout);
-  torch::NoGradGuard no_grad;
-  torch::nn::init::xavier_uniform_(d->weight);
-  d->bias.zero_();
-  return d;
-}
-
-// [N, dim] -> [N, 3] with zeros for the missing axes (2D runs as 3D with z = 0).
-at::Tensor pad_to3(const at::Tensor& t) {
-  if (t.size(-1) >= 3) return t;
-  return at::cat({t, at::zeros({t.size(0), 3 - t.size(-1)}, t.options())}, 1);
 }
 
 }  // namespace

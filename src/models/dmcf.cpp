@@ -1,12 +1,13 @@
 #include "models/dmcf.h"
 
-#include <torch/nn/init.h>
 #include <torch/torch.h>
 
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
+
+#include "models/layers.h"
 
 #include "dmcf/ops.h"
 
@@ -37,23 +38,6 @@ ContinuousConv make_conv(const DmcfOptions& o, int64_t cin, int64_t cout, double
                             .interpolation("linear")
                             .align_corners(true)
                             .normalize(false));
-}
-
-// Dense layers of the reference: Glorot-uniform weights, zero bias.
-torch::nn::Linear make_dense(int64_t cin, int64_t cout) {
-  torch::nn::Linear d(cin, cout);
-  torch::NoGradGuard no_grad;
-  torch::nn::init::xavier_uniform_(d->weight);
-  d->bias.zero_();
-  return d;
-}
-
-// [N, dim] -> [N, 3] with zeros for the missing axes.
-at::Tensor to3(const at::Tensor& t) {
-  if (t.size(-1) == 3) return t;
-  std::vector<int64_t> pad_shape(t.sizes().begin(), t.sizes().end());
-  pad_shape.back() = 3 - t.size(-1);
-  return at::cat({t, at::zeros(pad_shape, t.options())}, -1);
 }
 
 // output: cconv: a trunk convolution with the ASCC's kernel size and radius onto the output channels.
@@ -100,8 +84,8 @@ DmcfImpl::DmcfImpl(DmcfOptions o) : options(std::move(o)) {
   const double r0 = options.particle_radii[0];
   fluid_conv_ = register_module("fluid_convs", make_conv(options, fluid_features(), w0, r0));
   obs_conv_ = register_module("obs_convs", make_conv(options, 4, w0, r0));
-  fluid_dense_ = register_module("fluid_dense", make_dense(fluid_features(), w0));
-  obs_dense_ = register_module("obs_dense", make_dense(4, w0));
+  fluid_dense_ = register_module("fluid_dense", glorot_dense(fluid_features(), w0));
+  obs_dense_ = register_module("obs_dense", glorot_dense(4, w0));
 
   std::vector<int64_t> in_channels = {r0_channels};  // layer 1 reads scale 0 only
   const size_t layers = options.layer_channels.size();
@@ -120,7 +104,7 @@ DmcfImpl::DmcfImpl(DmcfOptions o) : options(std::move(o)) {
       }
       if (s < in_channels.size())
         denses_[l][s] = register_module("dense" + std::to_string(l) + "_" + std::to_string(s),
-                                        make_dense(in_channels[s], out_channels[s]));
+                                        glorot_dense(in_channels[s], out_channels[s]));
     }
     in_channels = out_channels;
   }
@@ -146,10 +130,10 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   const auto opts = positions.options();
 
   // 1. Optional gravity-equivariant frame: gravity along -y.
-  at::Tensor g = to3(gravity.view({1, -1})).view({3});
+  at::Tensor g = pad_to3(gravity.view({1, -1})).view({3});
   const at::Tensor R = o.gravity_transform ? gravity_rotation(g) : at::eye(3, opts);
-  const at::Tensor x = at::mm(to3(positions), R.t()), v = at::mm(to3(velocities), R.t());
-  const at::Tensor bnd_all = at::mm(to3(boundary), R.t()), nrm_all = at::mm(to3(boundary_normals), R.t());
+  const at::Tensor x = at::mm(pad_to3(positions), R.t()), v = at::mm(pad_to3(velocities), R.t());
+  const at::Tensor bnd_all = at::mm(pad_to3(boundary), R.t()), nrm_all = at::mm(pad_to3(boundary_normals), R.t());
   g = at::mv(R, g);
 
   // 2. Advection (semi-implicit Euler).
@@ -223,7 +207,7 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
 
   // 7.-8. ASCC over fluid and boundary particles; boundary rows are dropped from the correction.
   // (output: cconv writes the fluid rows only.)
-  const at::Tensor o3 = to3(o.output == DmcfOptions::Output::Ascc ? ascc_->forward(at::relu(h[0]), P)
+  const at::Tensor o3 = pad_to3(o.output == DmcfOptions::Output::Ascc ? ascc_->forward(at::relu(h[0]), P)
                                                                   : out_conv_->forward(at::relu(h[0]), P, x_star));
   const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
   const at::Tensor x_new = x_star + corrections.slice(0, 0, n);
@@ -232,7 +216,7 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   // Back to the caller's frame (R is orthogonal) and dimension.
   const at::Tensor x_out = at::mm(x_new, R);
   step.positions = x_out.slice(1, 0, o.dim);
-  step.velocities = ((x_out - to3(positions)) / o.dt).slice(1, 0, o.dim);
+  step.velocities = ((x_out - pad_to3(positions)) / o.dt).slice(1, 0, o.dim);
   step.corrections = at::mm(corrections, R);
   // 9. Fluid neighbours of each fluid particle within r0, itself included.
   const at::Tensor splits = fluid_to_p.row_splits.slice(0, 0, n + 1);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dmcf/ops.h"
+#include "models/layers.h"
 
 namespace dmcf {
 namespace {
@@ -66,11 +67,6 @@ torch::nn::Sequential mlp(int64_t cin, int64_t width, int64_t hidden, int64_t co
 // Per-axis statistics as a [dim] tensor; `fill` where the config gives none.
 at::Tensor axis_values(const std::vector<double>& v, int64_t dim, double fill, const at::TensorOptions& opts) {
   return v.empty() ? at::full({dim}, fill, opts) : at::tensor(v, opts.dtype(at::kDouble)).to(opts.dtype());
-}
-
-at::Tensor pad_to3(const at::Tensor& t) {
-  if (t.size(-1) >= 3) return t;
-  return at::cat({t, at::zeros({t.size(0), 3 - t.size(-1)}, t.options())}, 1);
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
 #include "models/pointnet.h"
 
-#include <torch/nn/init.h>
 #include <torch/torch.h>
 
 #include <stdexcept>
 #include <string>
+
+#include "models/layers.h"
 
 #include "modules/neighbors.h"
 
@@ -19,21 +20,6 @@ void check_options(const PointnetOptions& o) {
   if (last != 3 && last != o.dim)
     fail("layer_channels: the last layer is the correction, expected 3 or dim channels, got " + std::to_string(last));
   if (!(o.radius > 0) || !(o.dt > 0)) fail("radius and dt: expected numbers > 0");
-}
-
-// Glorot-uniform weights, zero bias (Keras defaults, as the reference).
-torch::nn::Linear glorot_dense(int64_t cin, int64_t cout) {
-  torch::nn::Linear d(cin, cout);
-  torch::NoGradGuard no_grad;
-  torch::nn::init::xavier_uniform_(d->weight);
-  d->bias.zero_();
-  return d;
-}
-
-// [N, dim] -> [N, 3] with zeros for the missing axes (2D runs as 3D with z = 0).
-at::Tensor pad_to3(const at::Tensor& t) {
-  if (t.size(-1) >= 3) return t;
-  return at::cat({t, at::zeros({t.size(0), 3 - t.size(-1)}, t.options())}, 1);
 }
 
 // The neighbourhood of every point of P as edges (receiver i, sender j) with window weights.

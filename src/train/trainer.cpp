@@ -17,6 +17,7 @@
 
 #include "data/dataset.h"
 #include "data/progress.h"
+#include "models/layers.h"
 #include "models/model_file.h"
 #include "modules/neighbors.h"
 
@@ -210,11 +211,8 @@ at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, c
 }
 
 double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r0) {
-  const auto to3 = [](const at::Tensor& x) {  // the search works in 3D
-    return x.size(1) == 3 ? x : at::cat({x, at::zeros({x.size(0), 3 - x.size(1)}, x.options())}, 1);
-  };
-  const at::Tensor queries = to3(fluid);
-  const at::Tensor points = boundary.size(0) ? at::cat({queries, to3(boundary)}, 0) : queries;
+  const at::Tensor queries = pad_to3(fluid);  // the search works in 3D
+  const at::Tensor points = boundary.size(0) ? at::cat({queries, pad_to3(boundary)}, 0) : queries;
   const NeighborList nl = find_neighbors(points, queries, r0, Window::Poly6, false);
   const at::Tensor rows = at::repeat_interleave(nl.row_splits.slice(0, 1) - nl.row_splits.slice(0, 0, -1));
   const at::Tensor rho = at::zeros({fluid.size(0)}, nl.importance.options()).index_add_(0, rows, nl.importance);
