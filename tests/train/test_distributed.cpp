@@ -21,74 +21,12 @@
 
 #include "config/config.h"
 #include "models/model_file.h"
+#include "train_test_util.h"
 
 namespace fs = std::filesystem;
+using namespace dmcf::train::test;
 
 namespace {
-
-fs::path temp(const std::string& name) {
-  return fs::temp_directory_path() / ("dmcf-dist-" + std::to_string(::getpid()) + "-" + name);
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs a shell command line; returns its exit status and stderr.
-std::pair<int, std::string> run(const std::string& command) {
-  const fs::path err = temp("stderr");
-  const int status = std::system((command + " >/dev/null 2>" + err.string()).c_str());
-  const std::string text = read(err);
-  fs::remove(err);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
-}
-
-// A tiny DMCF model for particles at spacing 0.05 (as test_trainer's).
-const char* const kModel = R"(model:
-  name: dmcf
-  dim: 2
-  layer_channels: [[4], [8, 4], [8]]
-  strides: [1, 2]
-  particle_radii: [0.1, 0.2]
-  voxel_size: [0.05, 0.05, 0]
-  dt: 0.0025
-  out_scale: [6.25e-6, 6.25e-6, 0]
-)";
-
-struct RemoveAtExit {
-  fs::path path;
-  ~RemoveAtExit() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-// A tiny SPH data set (generated once per test binary): 2 train and 1 valid scene of 40 frames.
-const std::string& tiny_data() {
-  static const RemoveAtExit cleanup{temp("data")};
-  static const std::string dir = [] {
-    const fs::path cfg = temp("data.yaml"), out = temp("data");
-    std::ofstream(cfg) << "dim: 2\nframes: 40\nseed: 5\nsolver: {spacing: 0.05, sound_speed: 30}\n"
-                          "random:\n  splits: {train: 2, valid: 1}\n  fluid_size: [0.2, 0.4]\n  min_particles: 10\n";
-    fs::remove_all(out);
-    const auto [code, err] =
-        run(std::string(DMCF_BINARY) + " generate --config " + cfg.string() + " --out " + out.string());
-    INFO(err);
-    REQUIRE(code == 0);
-    fs::remove(cfg);
-    return out.string();
-  }();
-  return dir;
-}
-
-fs::path write_config(const std::string& name, const std::string& train) {
-  const fs::path p = temp(name);
-  std::ofstream(p) << kModel << "train:\n" << train;
-  return p;
-}
 
 // A TCP port that is free on the loopback now.
 int free_port() {
@@ -184,11 +122,12 @@ TEST_CASE("dmcf train on 2 processes equals 1 process with the same global batch
   fs::remove_all(two);
   const std::string train = std::string(DMCF_BINARY) + " train --threads 1 --config " + cfg.string() + " --data " +
                             tiny_data();
-  const auto single = run(train + " --out " + one.string());
+  const auto single = run_command(train + " --out " + one.string());
   INFO(single.second);
   REQUIRE(single.first == 0);
-  const auto launched = run("DMCF_DIST_TIMEOUT=20 " DMCF_SOURCE_DIR "/scripts/launch.sh --nproc 2 --master-port " +
-                            std::to_string(free_port()) + " -- " + train + " --out " + two.string());
+  const auto launched = run_command("DMCF_DIST_TIMEOUT=20 " DMCF_SOURCE_DIR "/scripts/launch.sh --nproc 2 "
+                                    "--master-port " + std::to_string(free_port()) + " -- " + train + " --out " +
+                                    two.string());
   INFO(launched.second);
   REQUIRE(launched.first == 0);
 
@@ -232,7 +171,7 @@ TEST_CASE("dmcf train on 2 processes equals 1 process with the same global batch
   CHECK(rb[2][7] == Approx(ra[2][7]).epsilon(1e-5));  // validation mean distance
 
   // Resume with another world size is refused, naming both.
-  const auto resumed = run(train + " --out " + two.string() + " --resume --set train.iterations=4");
+  const auto resumed = run_command(train + " --out " + two.string() + " --resume --set train.iterations=4");
   CHECK(resumed.first == 1);
   CHECK_THAT(resumed.second, Catch::Contains("trained by 2 process") && Catch::Contains("same world size"));
   fs::remove_all(one);
