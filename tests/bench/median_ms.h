@@ -4,9 +4,16 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <utility>
 #include <vector>
 
 namespace dmcf::bench {
+
+// The median of a non-empty sample (the upper one of an even count).
+inline double median(std::vector<double> t) {
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
 
 // Median wall time in ms of fn over `reps` runs (at least 1) after two warm-up runs.
 inline double median_ms(const std::function<void()>& fn, int reps) {
@@ -18,8 +25,7 @@ inline double median_ms(const std::function<void()>& fn, int reps) {
     fn();
     t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
   }
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
+  return median(std::move(t));
 }
 
 }  // namespace dmcf::bench

@@ -24,4 +24,5 @@ set_tests_properties(python_export PROPERTIES LABELS "eval;python" ENVIRONMENT "
 # ms per step, exported against native (not a test): bench_export [--threads N] [--steps S]
 add_executable(bench_export bench_export.cpp)
 target_link_libraries(bench_export PRIVATE dmcf_export dmcf_core dmcf_config dmcf_warnings)
+target_include_directories(bench_export PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_export PRIVATE DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

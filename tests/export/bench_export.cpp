@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <string>
 
+#include "bench/median_ms.h"
 #include "config/config.h"
 #include "export/export.h"
 #include "models/model_file.h"
@@ -33,11 +34,6 @@ std::pair<at::Tensor, at::Tensor> box_walls(double size, double spacing) {
   const at::Tensor normals = at::cat({at::stack({lo, lo + 1}, 1), at::stack({lo, lo - 1}, 1),
                                       at::stack({lo + 1, lo}, 1), at::stack({lo - 1, lo}, 1)});
   return {points, normals};
-}
-
-double median(std::vector<double> t) {
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
 }
 
 }  // namespace
@@ -85,7 +81,7 @@ int main(int argc, char** argv) {
     const double ts = time_ms([&] { exported.forward(inputs); });
     if (i >= 0) native_t.push_back(tn), script_t.push_back(ts);
   }
-  const double native_ms = median(native_t), script_ms = median(script_t);
+  const double native_ms = dmcf::bench::median(native_t), script_ms = dmcf::bench::median(script_t);
   const auto out = exported.forward(inputs).toTuple();
   const at::Tensor ref = native.model->step({x, v, {}, g, b, n}).positions;
   const double diff = (out->elements()[0].toTensor() - ref).abs().max().item<double>() / ref.abs().max().item<double>();

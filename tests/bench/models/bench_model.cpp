@@ -44,9 +44,8 @@ void bench(const char* config, int64_t n, int steps) {
         cpu.push_back(process_cpu_ms() - t0);
       },
       steps);
-  std::nth_element(cpu.begin(), cpu.begin() + cpu.size() / 2, cpu.end());
   std::printf("| %s | %lld | %lld | %.1f | %.1f |\n", config, static_cast<long long>(n),
-              static_cast<long long>(s.boundary.size(0)), ms, cpu[cpu.size() / 2]);
+              static_cast<long long>(s.boundary.size(0)), ms, dmcf::bench::median(cpu));
   std::fflush(stdout);
 }
 
