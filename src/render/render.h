@@ -46,8 +46,10 @@ struct RenderResult {
 // Draws trajectory `trajectory` of the rollout. Speed of particle i at frame t: |x_t - x_{t-1}| / dt (frame 0
 // uses frame 1's displacement), computed from consecutive frames even when frames are skipped. The colour scale
 // runs from 0 to the largest fluid speed of the drawn ground-truth frames (of the prediction when there is no
-// ground truth), so a diverging prediction saturates instead of washing out the reference. Bounds: all points
-// of all frames of both panels and the boundary, plus a 4% margin, fixed for the animation. 3D: orthographic
+// ground truth), so a diverging prediction saturates instead of washing out the reference. Bounds: the boundary
+// and all frames of the ground truth (of the prediction when there is none), plus a 4% margin, fixed for the
+// animation: predicted particles outside them are clipped, so a model that throws fluid out of the scene does
+// not shrink the scene to a corner. 3D: orthographic
 // projection onto x-y (y up), particles drawn back to front by z (the viewer on the +z side), boundary samples
 // as small dots behind all particles so that walls never hide the fluid. Non-finite points are skipped.
 // Throws std::runtime_error naming the file/option, what was expected and what was found; leaves no output.

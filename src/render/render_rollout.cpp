@@ -333,24 +333,24 @@ RenderResult render_rollout(const RenderOptions& o) {
 
   std::vector<Source> sources = {Source::prediction};
   if (file.has_ground_truth()) sources.push_back(Source::ground_truth);
-  const Source scale_source = sources.back();
+  // The ground truth when there is one, else the prediction: it sets the view and the colour scale.
+  const Source reference = sources.back();
 
-  // Pass 1: bounds over every frame of every source, and the colour scale over the drawn frames.
+  // Pass 1: bounds over the walls and every reference frame, so that particles a model throws out of the
+  // scene leave the view instead of shrinking it; and the colour scale over the drawn frames.
   Bounds bounds;
   bounds.add(file.boundary(), dim);
   std::vector<char> drawn(T, 0);
   for (std::size_t t : result.frames) drawn[t] = 1;
   double speed_max = 0;
   std::vector<double> speed;
-  for (Source s : sources) {
-    FrameCache frames(file, s);
-    for (std::size_t t = 0; t < T; ++t) {
-      bounds.add(frames.get(t), dim);
-      if (s != scale_source || !drawn[t]) continue;
-      speeds_at(frames, file, t, speed);
-      for (std::size_t i = 0; i < speed.size(); ++i)
-        if (file.fluid()[i] && std::isfinite(speed[i])) speed_max = std::max(speed_max, speed[i]);
-    }
+  FrameCache frames(file, reference);
+  for (std::size_t t = 0; t < T; ++t) {
+    bounds.add(frames.get(t), dim);
+    if (!drawn[t]) continue;
+    speeds_at(frames, file, t, speed);
+    for (std::size_t i = 0; i < speed.size(); ++i)
+      if (file.fluid()[i] && std::isfinite(speed[i])) speed_max = std::max(speed_max, speed[i]);
   }
   if (bounds.empty()) bounds.add(std::vector<float>(std::size_t(dim), 0.f), dim);
   result.speed_max = o.speed_max > 0 ? o.speed_max : speed_max > 0 ? speed_max : 1.0;

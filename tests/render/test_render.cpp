@@ -254,6 +254,29 @@ TEST_CASE("PNG of an earlier frame, fixed colour scale, one panel without ground
   CHECK(near(img.at(r.layout.to_pixel(0, 0.7, 0.2)), speed_colour(0.0), 3));      // B did not move yet
 }
 
+TEST_CASE("a prediction thrown out of the scene does not move the view", "[eval]") {
+  TempDir dir("away");
+  Traj t = hand_made();
+  write_rollout(dir / "near.h5", 0.1, 2, {t});
+  t.position[14] = 40.f;  // B's last predicted x: far outside the walls and the ground truth
+  write_rollout(dir / "far.h5", 0.1, 2, {t});
+  RenderOptions o;
+  o.radius = 0.03;
+  o.rollout_path = dir / "near.h5";
+  o.out_path = dir / "near.png";
+  const RenderResult a = render_rollout(o);
+  o.rollout_path = dir / "far.h5";
+  o.out_path = dir / "far.png";
+  const RenderResult b = render_rollout(o);
+  CHECK(b.layout.scale == Approx(a.layout.scale));
+  CHECK(b.layout.world_x == Approx(a.layout.world_x));
+  CHECK(b.layout.world_y == Approx(a.layout.world_y));
+  // A is still drawn where it was; B is clipped away instead of painting over the ground-truth panel.
+  const Image img(o.out_path);
+  CHECK(near(img.at(b.layout.to_pixel(0, 0.5, 0.5)), speed_colour(1.0 / 3), 3));
+  CHECK(near(img.at(b.layout.to_pixel(1, 0.7, 0.6)), speed_colour(1.0), 3));
+}
+
 TEST_CASE("3D: x-y projection drawn back to front by z", "[eval]") {
   TempDir dir("3d");
   Traj t;
