@@ -11,16 +11,9 @@ namespace dmcf::cpu {
 template <typename T>
 FilterGeometry<T> make_geometry(const at::Tensor& filters, bool align_corners, impl::Mapping mapping,
                                 impl::Interpolation interpolation, const at::Tensor& offset) {
-  FilterGeometry<T> g;
-  g.size[0] = static_cast<int>(filters.size(2));  // W: x
-  g.size[1] = static_cast<int>(filters.size(1));  // H: y
-  g.size[2] = static_cast<int>(filters.size(0));  // D: z
-  g.mapping = mapping;
-  g.interpolation = interpolation;
-  g.align_corners = align_corners;
   const at::Tensor o = offset.defined() ? offset.to(at::kCPU).contiguous() : at::Tensor();
-  for (int a = 0; a < 3; ++a) g.offset[a] = o.defined() ? o.data_ptr<T>()[a] : T(0);
-  return g;
+  return impl::filter_geometry<T>(filters.size(0), filters.size(1), filters.size(2), mapping, interpolation,
+                                  align_corners, o.defined() ? o.data_ptr<T>() : nullptr);
 }
 
 template <typename T>

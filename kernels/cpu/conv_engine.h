@@ -28,6 +28,7 @@
 
 namespace dmcf::cpu {
 
+using impl::Extents;
 using impl::FilterGeometry;
 
 // An array whose memory goes back to a per-thread free list instead of the allocator: repeated operator
@@ -76,21 +77,6 @@ struct EdgeCorners {
   int64_t size = 0;             // E * per_edge
   ReusedArray<int32_t> cell;    // [size]
   ReusedArray<T> weight;        // [size]
-};
-
-// Per-axis or scalar extents, shared by all rows or one per row.
-template <typename T>
-struct Extents {
-  const T* data;
-  bool per_row;
-  bool per_axis;
-
-  void of_row(int64_t r, T e[3]) const {
-    const T* p = data + (per_row ? r * (per_axis ? 3 : 1) : 0);
-    e[0] = p[0];
-    e[1] = per_axis ? p[1] : p[0];
-    e[2] = per_axis ? p[2] : p[0];
-  }
 };
 
 namespace detail {

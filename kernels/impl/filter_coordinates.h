@@ -37,6 +37,37 @@ struct FilterGeometry {
   }
 };
 
+// A kernel grid of filters [D, H, W, Cin, Cout]; offset: 3 values, or null for zeros (used only when
+// align_corners is false).
+template <typename T>
+FilterGeometry<T> filter_geometry(int64_t depth, int64_t height, int64_t width, Mapping mapping,
+                                  Interpolation interpolation, bool align_corners, const T* offset) {
+  FilterGeometry<T> g;
+  g.size[0] = static_cast<int>(width);   // x
+  g.size[1] = static_cast<int>(height);  // y
+  g.size[2] = static_cast<int>(depth);   // z
+  g.mapping = mapping;
+  g.interpolation = interpolation;
+  g.align_corners = align_corners;
+  for (int a = 0; a < 3; ++a) g.offset[a] = offset ? offset[a] : T(0);
+  return g;
+}
+
+// Filter extents (contiguous [1 or rows, 1 or 3]): scalar or per axis, shared by all rows or one per row.
+template <typename T>
+struct Extents {
+  const T* data;
+  bool per_row;
+  bool per_axis;
+
+  DMCF_HD void of_row(int64_t r, T e[3]) const {
+    const T* p = data + (per_row ? r * (per_axis ? 3 : 1) : 0);
+    e[0] = p[0];
+    e[1] = per_axis ? p[1] : p[0];
+    e[2] = per_axis ? p[2] : p[0];
+  }
+};
+
 // atan of an argument in [-1, 1], the only range the cylinder-to-cube map needs. float: a polynomial on
 // [0, tan(pi/8)] after the reduction atan(t) = pi/4 + atan((t-1)/(t+1)), within ~2e-7 relative of atanf and
 // several times faster; double: std::atan (the gradient checks run in double).
