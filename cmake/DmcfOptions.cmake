@@ -5,18 +5,20 @@ option(DMCF_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CUDA_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-# Warnings apply to our targets only (dmcf_warnings), not to third-party headers.
+# Warnings apply to our targets only (dmcf_warnings), not to third-party headers; host compiler flags stay off
+# nvcc's command line (CUDA sources get theirs in cmake/DmcfCuda.cmake).
 add_library(dmcf_warnings INTERFACE)
-target_compile_options(dmcf_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+target_compile_options(dmcf_warnings INTERFACE "$<$<COMPILE_LANGUAGE:CXX>:-Wall;-Wextra;-Wno-unused-parameter>")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 reports false positives inside its own AVX-512 intrinsics when Eigen's GEMM is inlined.
-  target_compile_options(dmcf_warnings INTERFACE -Wno-maybe-uninitialized)
+  target_compile_options(dmcf_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
 endif()
 
 if(DMCF_NATIVE)
-  add_compile_options(-march=native)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-march=native>)
 endif()
 
 # CMAKE_BUILD_TYPE=Sanitize: AddressSanitizer + UndefinedBehaviorSanitizer, optimised enough to run the tests.

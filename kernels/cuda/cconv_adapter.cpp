@@ -1,0 +1,113 @@
+// CUDA registration of dmcf::cconv and dmcf::cconv_backward: validation (checks.h), contiguous tensors, then
+// the torch-free launches of cconv.cu.
+#include <torch/library.h>
+
+#include "checks.h"
+#include "cuda/adapter_common.h"
+
+namespace dmcf::cuda {
+namespace {
+
+// Contiguous inputs; the tensors keep the memory of the launch arguments alive.
+struct CConvInputs {
+  at::Tensor filters, out_positions, extents, inp_positions, inp_features, inp_importance, index, importance, splits;
+  CConvInputs(const at::Tensor& f, const at::Tensor& op, const at::Tensor& ex, const at::Tensor& ip,
+              const at::Tensor& feat, const at::Tensor& iimp, const at::Tensor& idx, const at::Tensor& nimp,
+              const at::Tensor& sp)
+      : filters(f.contiguous()), out_positions(op.contiguous()), extents(ex.contiguous()),
+        inp_positions(ip.contiguous()), inp_features(feat.contiguous()), inp_importance(iimp.contiguous()),
+        index(idx.contiguous()), importance(nimp.contiguous()), splits(sp.contiguous()) {}
+
+  template <typename T, typename Index>
+  ConvArgs<T, Index> args(const ConvSizes& s, const impl::FilterGeometry<T>& g, bool normalize) const {
+    ConvArgs<T, Index> a;
+    a.geometry = g;
+    a.num_out = s.num_out;
+    a.num_inp = s.num_inp;
+    a.num_edges = s.num_edges;
+    a.cin = static_cast<int>(s.cin);
+    a.cout = static_cast<int>(s.cout);
+    a.splits = splits.data_ptr<int64_t>();
+    a.index = index.data_ptr<Index>();
+    a.out_positions = out_positions.data_ptr<T>();
+    a.inp_positions = inp_positions.data_ptr<T>();
+    a.extents = make_extents<T>(extents);
+    a.edge_importance = data_or_null<T>(importance);
+    a.inp_importance = data_or_null<T>(inp_importance);
+    a.normalize = normalize;
+    return a;
+  }
+};
+
+at::Tensor cconv_cuda(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
+                      const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
+                      const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                      const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                      bool align_corners, c10::string_view coordinate_mapping, bool normalize,
+                      c10::string_view interpolation) {
+  const char* op = "dmcf::cconv";
+  const ConvSizes s = check_cconv(op, filters, out_positions, extents, offset, inp_positions, inp_features,
+                                  inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
+  const auto mapping = parse_mapping(op, coordinate_mapping);
+  const auto interp = parse_interpolation(op, interpolation);
+  const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
+                       neighbors_importance, neighbors_row_splits);
+  at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
+  AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::cconv (CUDA)", [&] {
+    using T = scalar_t;
+    const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
+    dispatch_index(neighbors_index, [&](auto tag) {
+      using Index = decltype(tag);
+      run_on_device(op, filters, [&](const Context& ctx) {
+        cconv_forward<T, Index>(in.args<T, Index>(s, g, normalize), in.inp_features.data_ptr<T>(),
+                                in.filters.data_ptr<T>(), out.data_ptr<T>(), ctx);
+      });
+    });
+  });
+  return out;
+}
+
+std::tuple<at::Tensor, at::Tensor> cconv_backward_cuda(
+    const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& out_positions,
+    const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+    const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+    const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
+    c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation, bool need_features_grad,
+    bool need_filters_grad) {
+  const char* op = "dmcf::cconv_backward";
+  const ConvSizes s = check_cconv(op, filters, out_positions, extents, offset, inp_positions, inp_features,
+                                  inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
+                                  grad_output);
+  const auto mapping = parse_mapping(op, coordinate_mapping);
+  const auto interp = parse_interpolation(op, interpolation);
+  at::Tensor grad_features, grad_filters;
+  if (need_features_grad) grad_features = at::zeros({s.num_inp, s.cin}, filters.options());
+  if (need_filters_grad) grad_filters = at::zeros(filters.sizes(), filters.options());
+  if (!need_features_grad && !need_filters_grad) return {grad_features, grad_filters};
+  const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
+                       neighbors_importance, neighbors_row_splits);
+  const at::Tensor grad = grad_output.contiguous();
+  const at::Tensor wt = need_features_grad ? transposed_filters(in.filters) : at::Tensor();
+  AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::cconv_backward (CUDA)", [&] {
+    using T = scalar_t;
+    const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
+    dispatch_index(neighbors_index, [&](auto tag) {
+      using Index = decltype(tag);
+      run_on_device(op, filters, [&](const Context& ctx) {
+        cconv_backward<T, Index>(in.args<T, Index>(s, g, normalize), in.inp_features.data_ptr<T>(),
+                                 wt.defined() ? wt.data_ptr<T>() : nullptr, grad.data_ptr<T>(),
+                                 grad_features.defined() ? grad_features.data_ptr<T>() : nullptr,
+                                 grad_filters.defined() ? grad_filters.data_ptr<T>() : nullptr, ctx);
+      });
+    });
+  });
+  return {grad_features, grad_filters};
+}
+
+}  // namespace
+}  // namespace dmcf::cuda
+
+TORCH_LIBRARY_IMPL(dmcf, CUDA, m) {
+  m.impl("cconv", dmcf::cuda::cconv_cuda);
+  m.impl("cconv_backward", dmcf::cuda::cconv_backward_cuda);
+}
