@@ -12,6 +12,7 @@ set(DMCF_DATA_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/trajectory.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/gns.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dmcf_msgpack.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_handle.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_format.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dataset.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/progress.cpp

@@ -1,7 +1,6 @@
 #include "eval/rollout.h"
 
 #include <ATen/ATen.h>
-#include <hdf5.h>
 #include <torch/script.h>
 #include <unistd.h>
 
@@ -14,6 +13,7 @@
 #include <stdexcept>
 
 #include "data/dataset.h"
+#include "data/hdf5_handle.h"
 #include "data/progress.h"
 #include "models/model_file.h"
 
@@ -80,38 +80,10 @@ class Advection : public StepModel {
   double dt_, radius_;
 };
 
-// Owns an HDF5 id and closes it with the matching function.
-class Id {
- public:
-  Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-    if (id_ < 0) throw std::runtime_error(what);
-  }
-  Id(const Id&) = delete;
-  Id& operator=(const Id&) = delete;
-  ~Id() { close_(id_); }
-  hid_t get() const { return id_; }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
-
 void write_dataset(hid_t loc, const char* name, hid_t type, const at::Tensor& t, const std::string& where) {
   const at::Tensor c = t.contiguous();
-  std::vector<hsize_t> dims(c.sizes().begin(), c.sizes().end());
-  Id space(H5Screate_simple(int(dims.size()), dims.data(), nullptr), H5Sclose, where + ": cannot create a dataspace");
-  Id d(H5Dcreate2(loc, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
-       where + ": cannot create dataset '" + name + "'");
-  if (c.numel() && H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data_ptr()) < 0)
-    throw std::runtime_error(where + ": cannot write dataset '" + name + "'");
-}
-
-template <typename T>
-void write_scalar_attribute(hid_t loc, const char* name, hid_t type, const T& value, const std::string& where) {
-  Id space(H5Screate(H5S_SCALAR), H5Sclose, where + ": cannot create a dataspace");
-  Id a(H5Acreate2(loc, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-       where + ": cannot create attribute '" + name + "'");
-  if (H5Awrite(a.get(), type, &value) < 0) throw std::runtime_error(where + ": cannot write attribute '" + name + "'");
+  const std::vector<hsize_t> dims(c.sizes().begin(), c.sizes().end());
+  data::h5::write_dataset(loc, name, type, type, c.data_ptr(), dims, where);
 }
 
 }  // namespace
@@ -322,20 +294,22 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
 void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
                         const std::string& model_name) {
   const std::string tmp = path + ".partial-" + std::to_string(::getpid());
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // our messages instead of HDF5's error stack
+  data::h5::quiet_errors();
   try {
     {
-      Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, path + ": cannot create the file");
-      write_scalar_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, dt, path);
-      write_scalar_attribute(file.get(), "dim", H5T_NATIVE_INT, dim, path);
-      Id str(H5Tcopy(H5T_C_S1), H5Tclose, path + ": cannot create a string type");
-      H5Tset_size(str.get(), H5T_VARIABLE);
+      using data::h5::Handle;
+      using data::h5::write_attribute;
+      const Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                        path + ": cannot create the file");
+      write_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, &dt, {}, path);
+      write_attribute(file.get(), "dim", H5T_NATIVE_INT, &dim, {}, path);
+      const Handle str = data::h5::string_type(H5T_VARIABLE);
       const char* name = model_name.c_str();
-      write_scalar_attribute(file.get(), "model", str.get(), name, path);
+      write_attribute(file.get(), "model", str.get(), &name, {}, path);
       for (const auto& r : rollouts) {
         const std::string where = path + ": group " + r.group;
-        Id g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-             where + ": cannot create the group");
+        const Handle g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                       where + ": cannot create the group");
         write_dataset(g.get(), "position", H5T_NATIVE_FLOAT, r.position.to(at::kFloat), where);
         if (r.ground_truth.defined())
           write_dataset(g.get(), "ground_truth", H5T_NATIVE_FLOAT, r.ground_truth.to(at::kFloat), where);
