@@ -71,11 +71,11 @@ void ascc_backward(const ConvArgs<T, Index>& a, const T* features, const T* filt
                    T* grad_features, T* grad_filters, const Context& ctx);
 
 // dmcf::radius_search on a uniform grid (the CPU's rows: inclusive L2 radius, squared distances, rows sorted by
-// index). lo/hi: the points' bounding box (host values; ignored when n == 0). splits [m + 1] (device) is
-// written; alloc(E) returns the device outputs (int32 index [E], squared distances [E] or null).
+// index). splits [m + 1] (device) is written; alloc(E) returns the device outputs (int32 index [E], squared
+// distances [E] or null). One host synchronisation: the number of pairs.
 template <typename T>
 void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T radius, bool ignore_query_point,
-                   const T lo[3], const T hi[3], int64_t* splits,
+                   int64_t* splits,
                    const std::function<std::pair<int32_t*, T*>(int64_t)>& alloc, const Context& ctx);
 
 // dmcf::query_points (the CPU's lattice and order). voxel[a] = voxel_size[a] * stride (0: axis not gridded);

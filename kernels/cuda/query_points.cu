@@ -2,7 +2,7 @@
 // corners of kernels/cpu/voxel_lattice.h, packed into one integer key per corner in (z, y, x) order, radix
 // sorted and deduplicated on the device. The arithmetic follows the CPU's step by step (a sequential double
 // sum for the centre, the same divisions, the same fused multiply-add for the positions) so that both give the
-// same points in the same order.
+// same points in the same order. One host synchronisation: the number of points.
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_select.cuh>
 
@@ -57,17 +57,33 @@ __global__ void band_cells_kernel(int64_t n, const T* points, const double* cent
   }
 }
 
-// Lattice extent: cells min..max plus the corner offset 1 along gridded axes.
+// Lattice extent: cells min..max plus the corner offset 1 along gridded axes. Computed on the device
+// (packing_kernel) so that only the final point count crosses to the host.
 struct Packing {
   long long lo[3];
   unsigned long long dims[3];
   unsigned long long unused;  // the key of corners that do not exist (offsets along ungridded axes): past all
+  bool too_large;             // more than 2^63 lattice cells: refused
 };
 
-__global__ void corner_keys_kernel(int64_t n2, const long long* cells, Voxel v, Packing p,
+__global__ void packing_kernel(const long long* bounds, Voxel v, Packing* packing) {
+  Packing p;
+  double total = 1;
+  for (int a = 0; a < 3; ++a) {
+    p.lo[a] = bounds[a];
+    p.dims[a] = static_cast<unsigned long long>(bounds[3 + a] - bounds[a]) + (v.size[a] > 0 ? 2 : 1);
+    total *= double(p.dims[a]);
+  }
+  p.too_large = !(total < 9.0e18);
+  p.unused = p.too_large ? 0 : p.dims[0] * p.dims[1] * p.dims[2];
+  *packing = p;
+}
+
+__global__ void corner_keys_kernel(int64_t n2, const long long* cells, Voxel v, const Packing* packing,
                                    unsigned long long* keys) {
   const int64_t k = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
   if (k >= 8 * n2) return;
+  const Packing& p = *packing;
   const int64_t t = k / 8;
   const int corner = int(k % 8);
   unsigned long long key = 0;
@@ -80,11 +96,20 @@ __global__ void corner_keys_kernel(int64_t n2, const long long* cells, Voxel v, 
   keys[k] = used ? key : p.unused;
 }
 
+// The number of lattice points: the distinct keys, less the one of the non-existent corners (it sorts last);
+// -1 when the lattice is too large.
+__global__ void count_kernel(const unsigned long long* unique, const int* num_unique, const Packing* packing,
+                             long long* count) {
+  const int u = *num_unique;
+  *count = packing->too_large ? -1 : u - (u > 0 && unique[u - 1] == packing->unused ? 1 : 0);
+}
+
 template <typename T>
 __global__ void decode_kernel(int64_t count, const unsigned long long* keys, const double* centre, Voxel v,
-                              Packing p, T* out) {
+                              const Packing* packing, T* out) {
   const int64_t i = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
   if (i >= count) return;
+  const Packing& p = *packing;
   unsigned long long key = keys[i];
   for (int a = 0; a < 3; ++a) {
     const long long c = static_cast<long long>(key % p.dims[a]) + p.lo[a];
@@ -115,47 +140,33 @@ void query_points(const T* points, int64_t n, const double voxel[3], const std::
   check_launch("dmcf::cuda bounds_init_kernel");
   band_cells_kernel<T><<<blocks_for(n2), kThreads, 0, ctx.stream>>>(n, points, centre, v, cells, bounds);
   check_launch("dmcf::cuda band_cells_kernel");
-  long long b[6];
-  check(cudaMemcpyAsync(b, bounds, sizeof b, cudaMemcpyDeviceToHost, ctx.stream), "cudaMemcpyAsync (bounds)");
-  check(cudaStreamSynchronize(ctx.stream), "cudaStreamSynchronize (bounds)");
-
-  Packing p{};
-  double total = 1;
-  for (int a = 0; a < 3; ++a) {
-    p.lo[a] = b[a];
-    p.dims[a] = static_cast<unsigned long long>(b[3 + a] - b[a]) + (v.size[a] > 0 ? 2 : 1);
-    total *= double(p.dims[a]);
-  }
-  if (!(total < 9.0e18))
-    throw std::runtime_error("dmcf CUDA: query_points: the lattice spans more than 2^63 cells");
-  p.unused = p.dims[0] * p.dims[1] * p.dims[2];
-  int end_bit = 1;
-  while (end_bit < 64 && (1ULL << end_bit) <= p.unused) ++end_bit;
+  Packing* packing = ctx.scratch->get<Packing>(1);
+  packing_kernel<<<1, 1, 0, ctx.stream>>>(bounds, v, packing);
+  check_launch("dmcf::cuda packing_kernel");
 
   unsigned long long* keys = ctx.scratch->get<unsigned long long>(num_keys);
   unsigned long long* sorted = ctx.scratch->get<unsigned long long>(num_keys);
   unsigned long long* unique = ctx.scratch->get<unsigned long long>(num_keys);
   int* num_unique = ctx.scratch->get<int>(1);
-  corner_keys_kernel<<<blocks_for(num_keys), kThreads, 0, ctx.stream>>>(n2, cells, v, p, keys);
+  long long* num_points = ctx.scratch->get<long long>(1);
+  corner_keys_kernel<<<blocks_for(num_keys), kThreads, 0, ctx.stream>>>(n2, cells, v, packing, keys);
   check_launch("dmcf::cuda corner_keys_kernel");
   detail::cub_call(ctx, "cub::DeviceRadixSort::SortKeys (lattice)", [&](void* temp, size_t& bytes) {
-    return cub::DeviceRadixSort::SortKeys(temp, bytes, keys, sorted, items, 0, end_bit, ctx.stream);
+    return cub::DeviceRadixSort::SortKeys(temp, bytes, keys, sorted, items, 0, 64, ctx.stream);
   });
   detail::cub_call(ctx, "cub::DeviceSelect::Unique (lattice)", [&](void* temp, size_t& bytes) {
     return cub::DeviceSelect::Unique(temp, bytes, sorted, unique, num_unique, items, ctx.stream);
   });
-  int count = 0;
-  check(cudaMemcpyAsync(&count, num_unique, sizeof count, cudaMemcpyDeviceToHost, ctx.stream),
+  count_kernel<<<1, 1, 0, ctx.stream>>>(unique, num_unique, packing, num_points);
+  check_launch("dmcf::cuda count_kernel");
+  long long count = 0;
+  check(cudaMemcpyAsync(&count, num_points, sizeof count, cudaMemcpyDeviceToHost, ctx.stream),
         "cudaMemcpyAsync (lattice size)");
-  unsigned long long last = 0;
   check(cudaStreamSynchronize(ctx.stream), "cudaStreamSynchronize (lattice size)");
-  check(cudaMemcpyAsync(&last, unique + (count - 1), sizeof last, cudaMemcpyDeviceToHost, ctx.stream),
-        "cudaMemcpyAsync (last lattice key)");
-  check(cudaStreamSynchronize(ctx.stream), "cudaStreamSynchronize (last lattice key)");
-  if (last == p.unused) --count;  // the non-existent corners sort last and leave one key
+  if (count < 0) throw std::runtime_error("dmcf CUDA: query_points: the lattice spans more than 2^63 cells");
   T* out = alloc(count);
   if (count == 0) return;
-  decode_kernel<T><<<blocks_for(count), kThreads, 0, ctx.stream>>>(count, unique, centre, v, p, out);
+  decode_kernel<T><<<blocks_for(count), kThreads, 0, ctx.stream>>>(count, unique, centre, v, packing, out);
   check_launch("dmcf::cuda decode_kernel");
 }
 

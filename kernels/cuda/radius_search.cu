@@ -18,12 +18,19 @@ using detail::check;
 using detail::check_launch;
 using detail::kThreads;
 
-// The grid of kernels/cpu/neighbor_search.h (UniformGrid): same origin, cell size and cell indices.
+// The shape of the grid of kernels/cpu/neighbor_search.h (UniformGrid): same origin, cell size and cell
+// indices. It lives in device memory, written by grid_shape_kernel, so that no host round trip sizes it.
 template <typename T>
-struct Grid {
+struct GridShape {
   T lo[3];
   T inv_cell;
   int64_t dims[3];
+  int64_t num_cells;
+};
+
+template <typename T>
+struct Grid {
+  GridShape<T> shape;
   const int64_t* start;  // [cells + 1]: the sorted points of cell c are [start[c], start[c + 1])
   const int32_t* ids;    // point ids in cell order, ascending within a cell
   const T* sorted;       // their coordinates [n, 3]
@@ -31,11 +38,12 @@ struct Grid {
   // floor((p - lo) * inv_cell) clamped to [lo_clamp, hi_clamp] before the integer conversion (far-away queries
   // must not overflow it).
   __device__ int64_t cell_of(T p, int a, int64_t lo_clamp, int64_t hi_clamp) const {
-    T f = floor((p - lo[a]) * inv_cell);
+    T f = floor((p - shape.lo[a]) * shape.inv_cell);
     f = f < T(lo_clamp) ? T(lo_clamp) : (f > T(hi_clamp) ? T(hi_clamp) : f);
     return static_cast<int64_t>(f);
   }
   __device__ int64_t linear_cell(const T* p) const {
+    const int64_t* dims = shape.dims;
     const int64_t x = cell_of(p[0], 0, 0, dims[0] - 1), y = cell_of(p[1], 1, 0, dims[1] - 1),
                   z = cell_of(p[2], 2, 0, dims[2] - 1);
     return (z * dims[1] + y) * dims[0] + x;
@@ -44,6 +52,7 @@ struct Grid {
   // Calls f(point id, point coordinates) for every point of the cells overlapping the box q +- r.
   template <typename F>
   __device__ void for_each_candidate(const T q[3], T r, F&& f) const {
+    const int64_t* dims = shape.dims;
     int64_t clo[3], chi[3];
     for (int a = 0; a < 3; ++a) {
       clo[a] = cell_of(q[a] - r, a, -1, dims[a]);
@@ -69,28 +78,95 @@ __device__ __forceinline__ T squared_distance(const T* p, const T* q) {
   return fma(dz, dz, fma(dx, dx, dy * dy));
 }
 
+constexpr int kBoxThreads = 256;
+
+// The points' bounding box [lo, hi] (one block; min and max are exact in any order).
 template <typename T>
-__global__ void point_cells_kernel(Grid<T> g, int64_t n, const T* points, uint32_t* cell, int32_t* ids) {
+__global__ void bounds_kernel(int64_t n, const T* points, T* box) {
+  __shared__ T lo_s[3][kBoxThreads], hi_s[3][kBoxThreads];
+  T lo[3] = {points[0], points[1], points[2]}, hi[3] = {points[0], points[1], points[2]};
+  for (int64_t i = threadIdx.x; i < n; i += blockDim.x)
+    for (int a = 0; a < 3; ++a) {
+      const T v = points[3 * i + a];
+      lo[a] = v < lo[a] ? v : lo[a];
+      hi[a] = v > hi[a] ? v : hi[a];
+    }
+  for (int a = 0; a < 3; ++a) {
+    lo_s[a][threadIdx.x] = lo[a];
+    hi_s[a][threadIdx.x] = hi[a];
+  }
+  __syncthreads();
+  for (int step = kBoxThreads / 2; step > 0; step /= 2) {
+    if (int(threadIdx.x) < step)
+      for (int a = 0; a < 3; ++a) {
+        const T l = lo_s[a][threadIdx.x + step], h = hi_s[a][threadIdx.x + step];
+        lo_s[a][threadIdx.x] = l < lo_s[a][threadIdx.x] ? l : lo_s[a][threadIdx.x];
+        hi_s[a][threadIdx.x] = h > hi_s[a][threadIdx.x] ? h : hi_s[a][threadIdx.x];
+      }
+    __syncthreads();
+  }
+  if (threadIdx.x == 0)
+    for (int a = 0; a < 3; ++a) {
+      box[a] = lo_s[a][0];
+      box[3 + a] = hi_s[a][0];
+    }
+}
+
+// Cell = radius with the CPU's cell counts; a bounding box that would need more than max_cells cells gets
+// larger cells (the CPU switches to its KD-tree there): the candidates grow, the rows stay the same. As a last
+// resort one cell holds everything (inv_cell 0), which is still exact.
+template <typename T>
+__global__ void grid_shape_kernel(const T* box, T radius, int64_t max_cells, GridShape<T>* shape) {
+  GridShape<T> g;
+  for (int a = 0; a < 3; ++a) g.lo[a] = box[a];
+  T cell = radius;
+  for (int tries = 0; tries < 64; ++tries, cell *= T(2)) {
+    g.inv_cell = T(1) / cell;
+    double total = 1;
+    bool fits = true;
+    for (int a = 0; a < 3 && fits; ++a) {
+      const double cells = floor(double(box[3 + a] - box[a]) * g.inv_cell) + 1;
+      fits = cells <= double(max_cells);
+      g.dims[a] = fits ? static_cast<int64_t>(cells) : 1;
+      total *= cells;
+    }
+    if (fits && total <= double(max_cells)) {
+      g.num_cells = static_cast<int64_t>(total);
+      *shape = g;
+      return;
+    }
+  }
+  g.inv_cell = T(0);
+  g.dims[0] = g.dims[1] = g.dims[2] = 1;
+  g.num_cells = 1;
+  *shape = g;
+}
+
+template <typename T>
+__global__ void point_cells_kernel(const GridShape<T>* shape, int64_t n, const T* points, uint32_t* cell,
+                                   int32_t* ids) {
   const int64_t i = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
   if (i >= n) return;
+  const Grid<T> g{*shape, nullptr, nullptr, nullptr};
   cell[i] = static_cast<uint32_t>(g.linear_cell(points + 3 * i));
   ids[i] = static_cast<int32_t>(i);
 }
 
 template <typename T>
-__global__ void cell_start_kernel(int64_t num_cells, int64_t n, const uint32_t* sorted_cells, const int32_t* ids,
-                                  const T* points, int64_t* start, T* sorted) {
+__global__ void cell_start_kernel(const GridShape<T>* shape, int64_t n, const uint32_t* sorted_cells,
+                                  const int32_t* ids, const T* points, int64_t* start, T* sorted) {
   const int64_t i = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
-  if (i <= num_cells) start[i] = detail::lower_bound(sorted_cells, n, static_cast<uint32_t>(i));
+  if (i <= shape->num_cells) start[i] = detail::lower_bound(sorted_cells, n, static_cast<uint32_t>(i));
   if (i < n)
     for (int a = 0; a < 3; ++a) sorted[3 * i + a] = points[3 * int64_t(ids[i]) + a];
 }
 
 template <typename T>
-__global__ void count_kernel(Grid<T> g, int64_t m, const T* queries, T radius, T r2, bool ignore_query_point,
-                             int64_t* counts) {
+__global__ void count_kernel(const GridShape<T>* shape, Grid<T> g, int64_t m, const T* queries, T radius, T r2,
+                             bool ignore_query_point, int64_t* counts) {
   const int64_t q = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
   if (q >= m) return;
+  g.shape = *shape;
   const T* x = queries + 3 * q;
   int64_t count = 0;
   g.for_each_candidate(x, radius, [&](int32_t, const T* p) {
@@ -102,10 +178,11 @@ __global__ void count_kernel(Grid<T> g, int64_t m, const T* queries, T radius, T
 }
 
 template <typename T>
-__global__ void fill_kernel(Grid<T> g, int64_t m, const T* queries, T radius, T r2, bool ignore_query_point,
-                            const int64_t* splits, int32_t* index, T* distances) {
+__global__ void fill_kernel(const GridShape<T>* shape, Grid<T> g, int64_t m, const T* queries, T radius, T r2,
+                            bool ignore_query_point, const int64_t* splits, int32_t* index, T* distances) {
   const int64_t q = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
   if (q >= m) return;
+  g.shape = *shape;
   const T* x = queries + 3 * q;
   int64_t o = splits[q];
   g.for_each_candidate(x, radius, [&](int32_t j, const T* p) {
@@ -118,24 +195,11 @@ __global__ void fill_kernel(Grid<T> g, int64_t m, const T* queries, T radius, T 
   });
 }
 
-// Cells of side `cell` over [lo, hi] per axis (the CPU's count), or -1 when more than max_cells.
-template <typename T>
-int64_t grid_dims(const T lo[3], const T hi[3], T inv_cell, int64_t max_cells, int64_t dims[3]) {
-  double total = 1;
-  for (int a = 0; a < 3; ++a) {
-    const double cells = std::floor(double(hi[a] - lo[a]) * inv_cell) + 1;
-    if (!(cells <= double(max_cells))) return -1;
-    dims[a] = static_cast<int64_t>(cells);
-    total *= cells;
-  }
-  return total <= double(max_cells) ? static_cast<int64_t>(total) : -1;
-}
-
 }  // namespace
 
 template <typename T>
 void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T radius, bool ignore_query_point,
-                   const T lo[3], const T hi[3], int64_t* splits,
+                   int64_t* splits,
                    const std::function<std::pair<int32_t*, T*>(int64_t)>& alloc, const Context& ctx) {
   check(cudaMemsetAsync(splits, 0, size_t(m + 1) * sizeof(int64_t), ctx.stream), "cudaMemsetAsync (splits)");
   if (n == 0 || m == 0) {
@@ -144,43 +208,38 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   }
   const int num_points = detail::checked_int(n, "dmcf::cuda radius_search: points");
   const int num_queries = detail::checked_int(m, "dmcf::cuda radius_search: queries");
-  // Cell = radius, as on the CPU; a bounding box that would need more cells than the CPU's grid allows gets
-  // larger cells (the CPU switches to its KD-tree there): the candidates grow, the rows stay the same.
+  // The grid's shape stays on the device; its arrays are sized for the most cells a shape may have.
   const int64_t max_cells = std::max<int64_t>(8 * n, 1 << 12);
-  Grid<T> g{};
-  T cell = radius;
-  int64_t num_cells = -1;
-  for (int tries = 0; tries < 64 && num_cells < 0; ++tries, cell *= T(2)) {
-    g.inv_cell = T(1) / cell;
-    num_cells = grid_dims(lo, hi, g.inv_cell, max_cells, g.dims);
-  }
-  if (num_cells < 0) throw std::runtime_error("dmcf CUDA: radius_search: no grid fits the points' bounding box");
-  for (int a = 0; a < 3; ++a) g.lo[a] = lo[a];
+  T* box = ctx.scratch->get<T>(6);
+  GridShape<T>* shape = ctx.scratch->get<GridShape<T>>(1);
+  bounds_kernel<T><<<1, kBoxThreads, 0, ctx.stream>>>(n, points, box);
+  check_launch("dmcf::cuda bounds_kernel");
+  grid_shape_kernel<T><<<1, 1, 0, ctx.stream>>>(box, radius, max_cells, shape);
+  check_launch("dmcf::cuda grid_shape_kernel");
 
   uint32_t* cells = ctx.scratch->get<uint32_t>(n);
   uint32_t* sorted_cells = ctx.scratch->get<uint32_t>(n);
   int32_t* ids_in = ctx.scratch->get<int32_t>(n);
   int32_t* ids = ctx.scratch->get<int32_t>(n);
-  int64_t* start = ctx.scratch->get<int64_t>(num_cells + 1);
+  int64_t* start = ctx.scratch->get<int64_t>(max_cells + 1);
   T* sorted = ctx.scratch->get<T>(3 * n);
-  point_cells_kernel<T><<<blocks_for(n), kThreads, 0, ctx.stream>>>(g, n, points, cells, ids_in);
+  point_cells_kernel<T><<<blocks_for(n), kThreads, 0, ctx.stream>>>(shape, n, points, cells, ids_in);
   check_launch("dmcf::cuda point_cells_kernel");
   int end_bit = 1;
-  while (end_bit < 32 && (uint64_t(1) << end_bit) <= uint64_t(num_cells)) ++end_bit;
+  while (end_bit < 32 && (uint64_t(1) << end_bit) <= uint64_t(max_cells)) ++end_bit;
   detail::cub_call(ctx, "cub::DeviceRadixSort::SortPairs (grid)", [&](void* temp, size_t& bytes) {
     return cub::DeviceRadixSort::SortPairs(temp, bytes, cells, sorted_cells, ids_in, ids, num_points, 0, end_bit,
                                            ctx.stream);
   });
-  cell_start_kernel<T><<<blocks_for(std::max(n, num_cells + 1)), kThreads, 0, ctx.stream>>>(
-      num_cells, n, sorted_cells, ids, points, start, sorted);
+  cell_start_kernel<T><<<blocks_for(std::max(n, max_cells + 1)), kThreads, 0, ctx.stream>>>(
+      shape, n, sorted_cells, ids, points, start, sorted);
   check_launch("dmcf::cuda cell_start_kernel");
-  g.start = start;
-  g.ids = ids;
-  g.sorted = sorted;
+  const Grid<T> g{GridShape<T>{}, start, ids, sorted};  // the kernels read its shape from the device
 
   const T r2 = radius * radius;
   int64_t* counts = ctx.scratch->get<int64_t>(m);
-  count_kernel<T><<<blocks_for(m), kThreads, 0, ctx.stream>>>(g, m, queries, radius, r2, ignore_query_point, counts);
+  count_kernel<T><<<blocks_for(m), kThreads, 0, ctx.stream>>>(shape, g, m, queries, radius, r2, ignore_query_point,
+                                                              counts);
   check_launch("dmcf::cuda count_kernel");
   detail::cub_call(ctx, "cub::DeviceScan::InclusiveSum (splits)", [&](void* temp, size_t& bytes) {
     return cub::DeviceScan::InclusiveSum(temp, bytes, counts, splits + 1, num_queries, ctx.stream);
@@ -199,8 +258,8 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   // same rows).
   int32_t* unsorted_index = ctx.scratch->get<int32_t>(num_edges);
   T* unsorted_distances = ctx.scratch->get<T>(num_edges);
-  fill_kernel<T><<<blocks_for(m), kThreads, 0, ctx.stream>>>(g, m, queries, radius, r2, ignore_query_point, splits,
-                                                             unsorted_index, unsorted_distances);
+  fill_kernel<T><<<blocks_for(m), kThreads, 0, ctx.stream>>>(shape, g, m, queries, radius, r2, ignore_query_point,
+                                                             splits, unsorted_index, unsorted_distances);
   check_launch("dmcf::cuda fill_kernel");
   if (distances) {
     detail::cub_call(ctx, "cub::DeviceSegmentedSort::SortPairs (rows)", [&](void* temp, size_t& bytes) {
@@ -215,11 +274,9 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   }
 }
 
-template void radius_search<float>(const float*, int64_t, const float*, int64_t, float, bool, const float[3],
-                                   const float[3], int64_t*,
+template void radius_search<float>(const float*, int64_t, const float*, int64_t, float, bool, int64_t*,
                                    const std::function<std::pair<int32_t*, float*>(int64_t)>&, const Context&);
-template void radius_search<double>(const double*, int64_t, const double*, int64_t, double, bool, const double[3],
-                                    const double[3], int64_t*,
+template void radius_search<double>(const double*, int64_t, const double*, int64_t, double, bool, int64_t*,
                                     const std::function<std::pair<int32_t*, double*>(int64_t)>&, const Context&);
 
 }  // namespace dmcf::cuda

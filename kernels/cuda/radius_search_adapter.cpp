@@ -1,5 +1,5 @@
-// CUDA registration of dmcf::radius_search: validation (checks.h), the points' bounding box, then the
-// torch-free grid search of radius_search.cu.
+// CUDA registration of dmcf::radius_search: validation (checks.h), then the torch-free grid search of
+// radius_search.cu.
 #include <torch/library.h>
 
 #include <limits>
@@ -20,15 +20,11 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> radius_search_cuda(const at::Tens
   const at::Tensor p = points.contiguous(), q = queries.contiguous();
   at::Tensor splits = at::empty({q.size(0) + 1}, points.options().dtype(at::kLong));
   at::Tensor index, distances = at::empty({0}, points.options());
-  // The grid spans the points' bounding box (one small copy to the host; the output size needs one anyway).
-  const at::Tensor box = p.size(0) ? at::cat({std::get<0>(p.min(0)), std::get<0>(p.max(0))}).cpu()
-                                   : at::zeros({6}, p.options().device(at::kCPU));
   AT_DISPATCH_FLOATING_TYPES(points.scalar_type(), "dmcf::radius_search (CUDA)", [&] {
     using T = scalar_t;
-    const T* b = box.data_ptr<T>();
     run_on_device(op, points, [&](const Context& ctx) {
       radius_search<T>(p.data_ptr<T>(), p.size(0), q.data_ptr<T>(), q.size(0), static_cast<T>(radius),
-                       ignore_query_point, b, b + 3, splits.data_ptr<int64_t>(),
+                       ignore_query_point, splits.data_ptr<int64_t>(),
                        [&](int64_t num_edges) {
                          index = at::empty({num_edges}, points.options().dtype(at::kInt));
                          if (return_distances) distances = at::empty({num_edges}, points.options());
