@@ -23,3 +23,6 @@ train:
   iterations: 50000
   batch_size: 2
   lr: 0.0001
+  # GNS's training noise (formats.md 1.5): a random walk on the 5 input velocities, std 6.7e-4 at the last.
+  noise: random_walk
+  noise_std: 6.7e-4

@@ -43,7 +43,7 @@ Schedule read_schedule(const YamlReader& r, const YAML::Node& values, const YAML
 void read_train(const YamlReader& r, const YAML::Node& n, TrainConfig& t) {
   r.keys(n, "train",
          {"iterations", "batch_size", "seed", "lr", "lr_boundaries", "lr_factor", "adam_eps", "window",
-          "window_boundaries", "time_blend", "wmax", "wmax_boundaries", "max_density_error", "noise_std",
+          "window_boundaries", "time_blend", "wmax", "wmax_boundaries", "max_density_error", "noise", "noise_std",
           "rotation_augmentation", "loss_fac", "loss_gamma", "loss_neighbor_scale", "checkpoint_every",
           "keep_checkpoints", "validate_every", "validation_trajectories", "validation_steps"});
   if (n["iterations"]) t.iterations = r.integer(n["iterations"], "train.iterations", 0);
@@ -61,6 +61,11 @@ void read_train(const YamlReader& r, const YAML::Node& n, TrainConfig& t) {
   if (n["time_blend"]) t.time_blend = r.integer(n["time_blend"], "train.time_blend", 1);
   t.wmax = read_schedule(r, n["wmax"], n["wmax_boundaries"], "wmax", t.wmax, true);
   if (n["max_density_error"]) t.max_density_error = r.positive(n["max_density_error"], "train.max_density_error");
+  if (n["noise"]) {
+    const std::string v = r.text(n["noise"], "train.noise");
+    if (v != "jitter" && v != "random_walk") r.expected(n["noise"], "train.noise", "jitter or random_walk");
+    t.noise = v == "jitter" ? TrainConfig::Noise::Jitter : TrainConfig::Noise::RandomWalk;
+  }
   if (n["noise_std"]) t.noise_std = r.non_negative(n["noise_std"], "train.noise_std");
   if (n["rotation_augmentation"])
     t.rotation_augmentation = r.boolean(n["rotation_augmentation"], "train.rotation_augmentation");

@@ -38,8 +38,12 @@ struct TrainConfig {
   int64_t time_blend = 200;          // iterations over which newly added window steps fade in
   Schedule wmax{{0, 5, 10, 20}, {10000, 20000, 30000}};  // pre-rollout steps W ~ U{0..Wmax}
   double max_density_error = 0.2;    // early stop of the pre-rollout
-  std::optional<double> noise_std;   // input position jitter (std per axis); unset: 0.05 * the model's
-                                     // finest radius (WBC-SPH: 5e-4 = 0.1 particle radius)
+  // Input noise. jitter (DMCF): Gaussian offsets of std noise_std per axis on the input positions of the first
+  // frame. random_walk (GNS, formats.md 1.5): a random walk on the velocities of the input frames, std
+  // noise_std at the last one, integrated into all input positions (the oldest frame stays exact).
+  enum class Noise { Jitter, RandomWalk } noise = Noise::Jitter;
+  std::optional<double> noise_std;   // unset: 0.05 * the model's finest radius (WBC-SPH: 5e-4 = 0.1 particle
+                                     // radius)
   bool rotation_augmentation = false;  // random rotation about the gravity axis (y)
   double loss_fac = 1000, loss_gamma = 0.5, loss_neighbor_scale = 0.0625;
   int64_t checkpoint_every = 1000;

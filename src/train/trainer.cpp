@@ -250,11 +250,45 @@ Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::Scene>& scenes
   return s;
 }
 
+InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, double std, int frames, int64_t n,
+                      int64_t dim, double dt) {
+  InputNoise out;
+  out.positions = at::zeros({frames, n, dim}, at::kFloat);
+  float* pos = out.positions.data_ptr<float>();
+  const int64_t frame = n * dim;
+  if (kind == config::TrainConfig::Noise::Jitter) {
+    std::normal_distribution<float> normal(0.f, float(std));
+    for (float *p = pos + (frames - 1) * frame, *e = p + frame; p != e; ++p) *p = normal(rng);
+    return out;
+  }
+  const int steps = std::max(frames - 1, 1);
+  std::normal_distribution<float> normal(0.f, float(std / std::sqrt(double(steps))));
+  std::vector<float> w(std::size_t(frame), 0.f), x(std::size_t(frame), 0.f);
+  for (int k = 1; k <= steps; ++k) {
+    for (int64_t i = 0; i < frame; ++i) {
+      w[std::size_t(i)] += normal(rng);
+      x[std::size_t(i)] += w[std::size_t(i)];
+    }
+    // With one input frame the walk's start is the implied previous frame, so its end lands on frame 0.
+    std::copy(x.begin(), x.end(), pos + (frames == 1 ? 0 : k) * frame);
+  }
+  out.velocities = at::from_blob(w.data(), {n, dim}, at::kFloat).div(dt);
+  return out;
+}
+
+void add_noise(SceneState& state, const InputNoise& noise) {
+  if (!noise.positions.defined()) return;
+  const int64_t frames = noise.positions.size(0);
+  state.positions = state.positions + noise.positions[frames - 1];
+  if (frames > 1) state.previous = state.previous + noise.positions.slice(0, 0, frames - 1);
+  if (noise.velocities.defined()) state.velocities = state.velocities + noise.velocities;
+}
+
 WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
-                       const at::Tensor& noise, const config::TrainConfig& c, const at::Tensor& rotation) {
+                       const InputNoise& noise, const config::TrainConfig& c, const at::Tensor& rotation) {
   const scene::Scene& s = *sample.scene;
   SceneState st = rotated(s.state(sample.start, model.input_frames()), rotation);
-  if (noise.defined()) st.positions = st.positions + noise;
+  add_noise(st, noise);
   int64_t t = sample.start;
   WindowLoss out;
   {
@@ -379,9 +413,8 @@ int train(const config::Config& config, const RunOptions& run) {
     // Every rank draws the whole global batch (so the random stream is the same) and computes its own share.
     for (int64_t b = 0; b < c.batch_size; ++b) {
       const Sample sample = draw_sample(rng, scenes, wmax, int64_t(weights.size()), model->input_frames());
-      std::normal_distribution<float> normal(0.f, float(noise_std));
-      at::Tensor noise = at::empty({sample.scene->particles(), sample.scene->dim}, at::kFloat);
-      for (float* p = noise.data_ptr<float>(), *e = p + noise.numel(); p != e; ++p) *p = normal(rng);
+      const InputNoise noise = draw_noise(rng, c.noise, noise_std, model->input_frames(), sample.scene->particles(),
+                                          sample.scene->dim, model->dt());
       at::Tensor rotation;
       if (c.rotation_augmentation) {
         const double a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);

@@ -50,11 +50,25 @@ struct WindowLoss {
   int64_t pre_steps = 0;    // pre-rollout steps actually taken
 };
 
+// The input noise of one sample (TrainConfig::noise) for a model reading `frames` input frames of n particles.
+struct InputNoise {
+  at::Tensor positions;   // [frames, n, dim] offsets of the input frames' positions, oldest first
+  at::Tensor velocities;  // [n, dim] offset of the state's velocities (per second); undefined for jitter
+};
+// jitter: the last frame's offsets Gaussian with std per axis, the others 0, velocities untouched (the DMCF
+// reference). random_walk: K = max(frames - 1, 1) velocity increments of std / sqrt(K) each, summed into a
+// velocity noise w_1..w_K (std `std` at the last) and integrated into the positions: the oldest input frame
+// keeps 0 (for frames = 1 the implied previous frame), frame k gets w_1 + ... + w_k; velocities w_K / dt.
+InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, double std, int frames, int64_t n,
+                      int64_t dim, double dt);
+// Adds the noise to a state read with `frames` input frames (positions, `previous`, velocities).
+void add_noise(SceneState& state, const InputNoise& noise);
+
 // Pre-rolls (without gradient) and rolls out the window with gradient from `start` + the pre-rollout;
-// `noise` [N, dim] (or undefined) is added to the input positions of the first frame; `rotation` [dim, dim]
-// (or undefined) turns the whole sample (augmentation).
+// `noise` (or undefined tensors) is added to the input state; `rotation` [dim, dim] (or undefined) turns the
+// whole sample (augmentation).
 WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
-                       const at::Tensor& noise, const config::TrainConfig& c, const at::Tensor& rotation = {});
+                       const InputNoise& noise, const config::TrainConfig& c, const at::Tensor& rotation = {});
 
 struct RunOptions {
   std::string out;          // run directory

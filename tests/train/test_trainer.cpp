@@ -105,6 +105,41 @@ TEST_CASE("pre-rollout: stops after the step whose density error exceeds the thr
 // One step (window 1): the convolutions take no gradient with respect to particle positions (as Open3D's and
 // the reference's), so over a longer window the gradient flows through the features and the position update
 // only, and central differences would also see the geometry.
+TEST_CASE("input noise: DMCF jitter on the first frame, GNS random walk on the velocities", "[train]") {
+  using Noise = dmcf::config::TrainConfig::Noise;
+  const int64_t n = 20000;
+  const double std = 3e-4, dt = 0.0025;
+  std::mt19937_64 rng(7);
+  const auto jitter = dmcf::train::draw_noise(rng, Noise::Jitter, std, 6, n, 2, dt);
+  REQUIRE(jitter.positions.sizes() == at::IntArrayRef({6, n, 2}));
+  CHECK(!jitter.velocities.defined());
+  CHECK(jitter.positions.slice(0, 0, 5).abs().max().item<float>() == 0);
+  CHECK(jitter.positions[5].std().item<double>() == Approx(std).epsilon(0.02));
+
+  // GNS: 6 frames -> 5 velocities; each increment has std / sqrt(5), the last velocity's noise has std.
+  const auto walk = dmcf::train::draw_noise(rng, Noise::RandomWalk, std, 6, n, 2, dt);
+  const at::Tensor x = walk.positions.to(at::kDouble);
+  CHECK(x[0].abs().max().item<double>() == 0);  // the oldest frame stays exact
+  const at::Tensor w = x.slice(0, 1) - x.slice(0, 0, 5);          // velocity noise w_1..w_5 (per step)
+  const at::Tensor u = w.slice(0, 1) - w.slice(0, 0, 4);          // increments u_2..u_5
+  CHECK(w[0].std().item<double>() == Approx(std / std::sqrt(5.0)).epsilon(0.02));
+  for (int k = 0; k < 4; ++k) CHECK(u[k].std().item<double>() == Approx(std / std::sqrt(5.0)).epsilon(0.02));
+  CHECK(w[4].std().item<double>() == Approx(std).epsilon(0.02));
+  CHECK((walk.velocities.to(at::kDouble) * dt - w[4]).abs().max().item<double>() < 1e-9);
+
+  // On a state, the velocities stay the last backward difference of the noisy positions.
+  dmcf::SceneState st;
+  st.previous = at::rand({5, n, 2});
+  st.positions = at::rand({n, 2});
+  st.velocities = (st.positions - st.previous[4]) / dt;
+  dmcf::train::add_noise(st, walk);
+  CHECK(((st.positions - st.previous[4]) / dt - st.velocities).abs().max().item<float>() < 1e-2);  // ~1e-5 relative
+  // One input frame (DMCF read with GNS noise): the position moves by w, the velocity by w / dt.
+  const auto one = dmcf::train::draw_noise(rng, Noise::RandomWalk, std, 1, n, 2, dt);
+  CHECK(((one.positions[0] - one.velocities * dt).abs().max().item<float>()) < 1e-9);
+  CHECK(one.positions[0].std().item<double>() == Approx(std).epsilon(0.02));
+}
+
 TEST_CASE("a training step's gradient equals float64 central differences", "[train]") {
   at::manual_seed(3);
   const auto cfg = dmcf::config::parse_config(kModel, "tiny");
@@ -130,7 +165,7 @@ TEST_CASE("a training step's gradient equals float64 central differences", "[tra
   dmcf::train::Sample sample{&s, 1, 0, 1};
   dmcf::config::TrainConfig c;
   const std::vector<double> weights = {0.5};
-  const auto loss = [&] { return dmcf::train::window_loss(*model, sample, weights, at::Tensor(), c).loss; };
+  const auto loss = [&] { return dmcf::train::window_loss(*model, sample, weights, {}, c).loss; };
   model->zero_grad();
   loss().backward();
   int checked = 0;
@@ -265,6 +300,11 @@ TEST_CASE("train config: unknown keys name the nearest valid key, --set override
                     Catch::Contains("nearest valid key is 'batch_size'"));
   CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.window=[2, 4, 8]"}),
                     Catch::Contains("one value more than window_boundaries"));
+  CHECK(c.train.noise == dmcf::config::TrainConfig::Noise::Jitter);
+  CHECK(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.noise=random_walk"}).train.noise ==
+        dmcf::config::TrainConfig::Noise::RandomWalk);
+  CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"train.noise=gaussian"}),
+                    Catch::Contains("train.noise") && Catch::Contains("jitter or random_walk"));
   CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"iterations"}),
                     Catch::Contains("expected key.path=value"));
 }

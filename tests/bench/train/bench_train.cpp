@@ -31,7 +31,7 @@ void bench(const char* config, int64_t n, int iterations) {
       [&] {
         adam.zero_grad();
         for (int b = 0; b < 2; ++b)
-          (dmcf::train::window_loss(*model, sample, weights, at::Tensor(), c.train).loss / 2.0).backward();
+          (dmcf::train::window_loss(*model, sample, weights, {}, c.train).loss / 2.0).backward();
         adam.step();
       },
       iterations);
