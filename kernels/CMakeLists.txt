@@ -22,7 +22,7 @@ set_target_properties(dmcf_ops PROPERTIES CXX_VISIBILITY_PRESET default)
 
 # CUDA: torch-free kernel bodies (cuda/*.cu, nvcc only) and the torch-facing adapters that register them
 # (cuda/*_adapter.cpp). See cmake/DmcfCuda.cmake for DMCF_WITH_CUDA and DMCF_HAVE_NVCC.
-include(${PROJECT_SOURCE_DIR}/cmake/DmcfCuda.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/../cmake/DmcfCuda.cmake)
 if(DMCF_HAVE_NVCC)
   add_library(dmcf_cuda_kernels OBJECT cuda/cconv.cu cuda/ascc.cu cuda/radius_search.cu cuda/query_points.cu)
   target_include_directories(dmcf_cuda_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

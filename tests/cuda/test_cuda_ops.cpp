@@ -1,33 +1,24 @@
 // The CUDA kernels of the dmcf operators against the CPU kernels (float64 unless said): cconv forward and both
 // gradients for every mapping x interpolation x align_corners x normalize x importance, ascc with its zero column
-// sum, radius_search rows, query_points, autograd through the CUDA kernels, and a DMCF step on CPU and GPU.
-// Catch2 2.13 has no SKIP: without a CUDA device each case warns and returns.
+// sum, radius_search rows, query_points and autograd through the CUDA kernels. Needs only the operator library
+// (tests/cuda/standalone builds it without the framework). Without a CUDA device each case warns and returns.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
-#include <torch/cuda.h>
 #include <torch/torch.h>
 
 #include <array>
 #include <string>
 #include <vector>
 
+#include "cuda/cuda_test_util.h"
 #include "dmcf/ops.h"
-#include "models/dmcf.h"
 #include "ops/test_helpers.h"
 
 namespace {
 
 using dmcf::test::rel_err;
 
-#define DMCF_REQUIRE_CUDA()                 \
-  do {                                      \
-    if (!torch::cuda::is_available()) {     \
-      WARN("no CUDA device: skipped");      \
-      return;                               \
-    }                                       \
-  } while (0)
-
-at::Tensor gpu(const at::Tensor& t) { return t.to(at::kCUDA); }
+using dmcf::test::gpu;
 
 // A cconv problem: inputs, outputs, their neighbour list (CPU search, int32 index) and the optional scales.
 struct Problem {
@@ -284,29 +275,4 @@ TEST_CASE("cuda query_points: the same lattice points in the same order", "[cuda
         CHECK(rel_err(got.cpu(), want) <= (dtype == at::kFloat ? 1e-7 : 1e-15));
       }
   CHECK(dmcf::ops::query_points(gpu(at::empty({0, 3})), {0.1, 0.1, 0.1}, 2).size(0) == 0);
-}
-
-TEST_CASE("cuda DMCF: a model step on the GPU agrees with the CPU to 1e-4", "[cuda]") {
-  DMCF_REQUIRE_CUDA();
-  at::manual_seed(9);
-  dmcf::DmcfOptions o;  // the WBC-SPH model
-  o.out_scale = {1, 1, 0};  // O(1) corrections, so that the relative comparison sees them
-  dmcf::Dmcf model(o);
-  torch::NoGradGuard no_grad;
-  // A jittered block of fluid above a floor of boundary samples (normals +y).
-  const at::Tensor g = at::stack(at::meshgrid({at::arange(24), at::arange(16)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat);
-  const at::Tensor x = g * 0.005 + at::tensor({0.3f, 0.1f}) + (at::rand(g.sizes()) - 0.5) * 0.001;
-  const at::Tensor v = at::randn(x.sizes()) * 0.1;
-  const at::Tensor floor_x = at::arange(40).to(at::kFloat) * 0.005 + 0.29;
-  const at::Tensor b = at::stack({floor_x, at::full({40}, 0.095)}, 1);
-  const at::Tensor n = at::stack({at::zeros({40}), at::ones({40})}, 1);
-  const at::Tensor gravity = at::tensor({0.3f, -9.81f});
-  const dmcf::StepResult want = model->forward(x, v, gravity, b, n);
-  model->to(at::kCUDA);
-  const dmcf::StepResult got = model->forward(gpu(x), gpu(v), gpu(gravity), gpu(b), gpu(n));
-  REQUIRE(got.positions.is_cuda());
-  DMCF_CHECK_CLOSE(got.corrections.cpu(), want.corrections, 1e-4);
-  DMCF_CHECK_CLOSE(got.positions.cpu(), want.positions, 1e-4);
-  DMCF_CHECK_CLOSE(got.velocities.cpu(), want.velocities, 1e-4);
-  CHECK(at::equal(got.fluid_neighbors.cpu(), want.fluid_neighbors));
 }

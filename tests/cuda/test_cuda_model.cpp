@@ -1,0 +1,36 @@
+// A DMCF step (the WBC-SPH model, random weights) on the GPU against the same step on the CPU. Without a CUDA
+// device the case warns and returns.
+#include <ATen/ATen.h>
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "cuda/cuda_test_util.h"
+#include "models/dmcf.h"
+#include "ops/test_helpers.h"
+
+using dmcf::test::gpu;
+
+TEST_CASE("cuda DMCF: a model step on the GPU agrees with the CPU to 1e-4", "[cuda]") {
+  DMCF_REQUIRE_CUDA();
+  at::manual_seed(9);
+  dmcf::DmcfOptions o;  // the WBC-SPH model
+  o.out_scale = {1, 1, 0};  // O(1) corrections, so that the relative comparison sees them
+  dmcf::Dmcf model(o);
+  torch::NoGradGuard no_grad;
+  // A jittered block of fluid above a floor of boundary samples (normals +y).
+  const at::Tensor g = at::stack(at::meshgrid({at::arange(24), at::arange(16)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat);
+  const at::Tensor x = g * 0.005 + at::tensor({0.3f, 0.1f}) + (at::rand(g.sizes()) - 0.5) * 0.001;
+  const at::Tensor v = at::randn(x.sizes()) * 0.1;
+  const at::Tensor floor_x = at::arange(40).to(at::kFloat) * 0.005 + 0.29;
+  const at::Tensor b = at::stack({floor_x, at::full({40}, 0.095)}, 1);
+  const at::Tensor n = at::stack({at::zeros({40}), at::ones({40})}, 1);
+  const at::Tensor gravity = at::tensor({0.3f, -9.81f});
+  const dmcf::StepResult want = model->forward(x, v, gravity, b, n);
+  model->to(at::kCUDA);
+  const dmcf::StepResult got = model->forward(gpu(x), gpu(v), gpu(gravity), gpu(b), gpu(n));
+  REQUIRE(got.positions.is_cuda());
+  DMCF_CHECK_CLOSE(got.corrections.cpu(), want.corrections, 1e-4);
+  DMCF_CHECK_CLOSE(got.positions.cpu(), want.positions, 1e-4);
+  DMCF_CHECK_CLOSE(got.velocities.cpu(), want.velocities, 1e-4);
+  CHECK(at::equal(got.fluid_neighbors.cpu(), want.fluid_neighbors));
+}
