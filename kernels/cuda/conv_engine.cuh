@@ -4,7 +4,8 @@
 //  1. corners: one thread per edge maps the relative position (impl/filter_coordinates.h, the CPU's math) and
 //     stores the (cell, weight) pairs of its interpolation corners with every scale folded into the weight;
 //  2. im2col: per chunk of rows, one warp per row sums its edges' weighted features into the dense matrix
-//     [rows, cells * C] (a warp owns its row: no atomics, a fixed summation order);
+//     [rows, cells * C] (a warp owns its row: no atomics, a fixed summation order), in shared memory when the
+//     row fits, then stored once;
 //  3. one cuBLAS GEMM per chunk: out += im2col x filters [cells * C, Cout] for the forward and the feature
 //     gradient, grad_filters += im2col^T x grad_out for the filter gradient. The filter gradient is thus a
 //     reduction inside the GEMM, with no global atomics, deterministic run to run.
@@ -207,15 +208,12 @@ Lists<int64_t> invert(const Lists<Index>& list, const int64_t* row_of_edge, int6
 
 constexpr int kRowsPerBlock = 8;  // one warp per row
 
-// A[rl, cell * C + c] += weight * feature(edge)[c] over the edges of row first + rl; A is zero on entry.
+// Adds the weighted features of the edges of row r into out[cell * C + c]; lane handles c = lane, lane + 32, ...
+// A warp owns its row, so there are no atomics and the summation order is fixed.
 template <typename T, typename Index>
-__global__ void im2col_kernel(int64_t first, int64_t count, Lists<Index> list, Corners<T> corners, Features<T> f,
-                              int64_t width, T* a) {
-  const int64_t rl = int64_t(blockIdx.x) * kRowsPerBlock + threadIdx.x / 32;
-  if (rl >= count) return;
-  const int lane = threadIdx.x % 32, C = f.channels, per = corners.per;
-  const int64_t r = first + rl;
-  T* out = a + rl * width;
+__device__ __forceinline__ void accumulate_row(int64_t r, int lane, const Lists<Index>& list,
+                                               const Corners<T>& corners, const Features<T>& f, T* out) {
+  const int C = f.channels, per = corners.per;
   const T* own = f.mode == FeatureMode::Source ? nullptr : f.row + r * C;
   for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
     const int64_t id = (list.edge_id ? list.edge_id[e] : e) * per;
@@ -234,6 +232,33 @@ __global__ void im2col_kernel(int64_t first, int64_t count, Lists<Index> list, C
   }
 }
 
+// The im2col rows of [first, first + count) in a: each warp sums its row in shared memory, then stores all of it
+// (zeros included), so a needs no clearing and every entry is written once, coalesced.
+template <typename T, typename Index>
+__global__ void im2col_shared_kernel(int64_t first, int64_t count, Lists<Index> list, Corners<T> corners,
+                                     Features<T> f, int64_t width, int rows_per_block, T* a) {
+  extern __shared__ unsigned char shared_bytes[];
+  const int warp = threadIdx.x / 32, lane = threadIdx.x % 32;
+  const int64_t rl = int64_t(blockIdx.x) * rows_per_block + warp;
+  if (rl >= count) return;  // the whole warp
+  T* row = reinterpret_cast<T*>(shared_bytes) + int64_t(warp) * width;
+  for (int64_t i = lane; i < width; i += 32) row[i] = T(0);
+  __syncwarp();
+  accumulate_row(first + rl, lane, list, corners, f, row);
+  __syncwarp();
+  T* out = a + rl * width;
+  for (int64_t i = lane; i < width; i += 32) out[i] = row[i];
+}
+
+// The same in global memory, for rows too wide for shared memory; a is zero on entry.
+template <typename T, typename Index>
+__global__ void im2col_kernel(int64_t first, int64_t count, Lists<Index> list, Corners<T> corners, Features<T> f,
+                              int64_t width, T* a) {
+  const int64_t rl = int64_t(blockIdx.x) * kRowsPerBlock + threadIdx.x / 32;
+  if (rl >= count) return;
+  accumulate_row(first + rl, int(threadIdx.x % 32), list, corners, f, a + rl * width);
+}
+
 // Rows per im2col chunk: at most kChunkElements entries of scratch.
 constexpr int64_t kChunkElements = int64_t(1) << 24;
 
@@ -241,9 +266,24 @@ inline int64_t chunk_rows(int64_t rows, int64_t width) {
   return std::max<int64_t>(1, std::min<int64_t>(rows, kChunkElements / std::max<int64_t>(width, 1)));
 }
 
+// Shared memory per block of the shared-memory im2col: 64 KB keeps three blocks resident per SM.
+constexpr int64_t kSharedBytes = 64 << 10;
+
 template <typename T, typename Index>
 void fill_im2col(const Lists<Index>& list, const Corners<T>& corners, const Features<T>& f, int64_t width,
                  int64_t first, int64_t count, T* a, const Context& ctx) {
+  const int64_t row_bytes = width * int64_t(sizeof(T));
+  const int rows_per_block = static_cast<int>(std::min<int64_t>(kRowsPerBlock, kSharedBytes / row_bytes));
+  if (rows_per_block >= 2) {  // else too few warps per block to be worth it: the global variant
+    const int bytes = static_cast<int>(rows_per_block * row_bytes);
+    const auto kernel = im2col_shared_kernel<T, Index>;
+    check(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes),
+          "cudaFuncSetAttribute (im2col_shared_kernel)");
+    kernel<<<blocks_for(count, rows_per_block), 32 * rows_per_block, bytes, ctx.stream>>>(
+        first, count, list, corners, f, width, rows_per_block, a);
+    check_launch("dmcf::cuda im2col_shared_kernel");
+    return;
+  }
   check(cudaMemsetAsync(a, 0, size_t(count * width) * sizeof(T), ctx.stream), "cudaMemsetAsync (im2col)");
   im2col_kernel<T, Index><<<blocks_for(count, kRowsPerBlock), 32 * kRowsPerBlock, 0, ctx.stream>>>(
       first, count, list, corners, f, width, a);
