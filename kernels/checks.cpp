@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -72,6 +73,22 @@ void check_extents(const char* op, const at::Tensor& extents, int64_t num_out, c
 }
 
 // CSR neighbour lists of num_rows rows into num_sources points.
+// The value checks of check_neighbors as one device-side summary: first and last split, count of decreasing
+// steps, smallest and largest index; true when all hold.
+bool device_neighbors_ok(const at::Tensor& index, const at::Tensor& splits, int64_t num_rows, int64_t num_sources) {
+  const int64_t num_edges = index.size(0);
+  std::vector<at::Tensor> parts{splits.slice(0, 0, 1), splits.slice(0, num_rows, num_rows + 1),
+                                (splits.slice(0, 1) < splits.slice(0, 0, num_rows)).sum().to(at::kLong).view({1})};
+  if (num_edges > 0) {
+    const auto [lo, hi] = at::aminmax(index);
+    parts.push_back(lo.to(at::kLong).view({1}));
+    parts.push_back(hi.to(at::kLong).view({1}));
+  }
+  const at::Tensor summary = at::cat(parts).cpu();
+  const int64_t* v = summary.data_ptr<int64_t>();
+  return v[0] == 0 && v[1] == num_edges && v[2] == 0 && (num_edges == 0 || (v[3] >= 0 && v[4] < num_sources));
+}
+
 int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
                         const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref) {
   require_defined(op, "neighbors_index", index);
@@ -86,6 +103,12 @@ int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tenso
   if (splits.device() != ref.device())
     fail(op, "neighbors_row_splits", "device " + ref.device().str(), splits.device().str());
   const int64_t num_edges = index.size(0);
+  // On a device, one transfer of a summary instead of the splits and two scalars (each a host synchronisation);
+  // only a failing check falls through to the host copy below, which names the first bad entry.
+  if (!splits.is_cpu() && device_neighbors_ok(index, splits, num_rows, num_sources)) {
+    check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge");
+    return num_edges;
+  }
   const at::Tensor s = splits.cpu();
   const int64_t* sp = s.data_ptr<int64_t>();
   if (sp[0] != 0) fail(op, "neighbors_row_splits", "a first entry of 0", std::to_string(sp[0]));
@@ -195,6 +218,25 @@ void check_radius_search(const char* op, const at::Tensor& points, const at::Ten
   check_shape(op, "queries", queries, {-1, 3}, "queries x 3");
   check_like(op, "queries", queries, points, "points");
   if (!(radius > 0)) fail(op, "radius", "a positive number", std::to_string(radius));
+  if (points.size(0) > std::numeric_limits<int32_t>::max())
+    fail(op, "points", "fewer than 2^31 points (int32 indices)", std::to_string(points.size(0)));
+}
+
+std::array<double, 3> check_query_points(const char* op, const at::Tensor& positions,
+                                         c10::ArrayRef<double> voxel_size, int64_t stride) {
+  check_floating(op, "positions", positions);
+  check_shape(op, "positions", positions, {-1, 3}, "points x 3");
+  if (voxel_size.size() != 3) fail(op, "voxel_size", "3 values (x, y, z)", std::to_string(voxel_size.size()));
+  if (stride < 1) fail(op, "stride", "a positive integer", std::to_string(stride));
+  std::array<double, 3> voxel{};
+  std::ostringstream given;
+  given << voxel_size;
+  for (int a = 0; a < 3; ++a) {
+    if (!(voxel_size[a] >= 0)) fail(op, "voxel_size", "non-negative values", given.str());
+    voxel[a] = voxel_size[a] * double(stride);
+  }
+  if (!(voxel[0] > 0 || voxel[1] > 0 || voxel[2] > 0)) fail(op, "voxel_size", "at least one positive value", given.str());
+  return voxel;
 }
 
 }  // namespace dmcf

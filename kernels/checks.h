@@ -4,6 +4,7 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <array>
 #include <cstdint>
 
 #include "impl/filter_coordinates.h"
@@ -31,7 +32,13 @@ ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor
                      const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
                      const at::Tensor& grad_output = {});
 
-// dmcf::radius_search: points [N, 3], queries [M, 3], same floating dtype and device; radius > 0.
+// dmcf::radius_search: points [N, 3] (N < 2^31: int32 indices), queries [M, 3], same floating dtype and
+// device; radius > 0.
 void check_radius_search(const char* op, const at::Tensor& points, const at::Tensor& queries, double radius);
+
+// dmcf::query_points: positions [N, 3] floating, 3 voxel sizes >= 0 (one > 0), stride >= 1. Returns the
+// voxel size times the stride.
+std::array<double, 3> check_query_points(const char* op, const at::Tensor& positions,
+                                         c10::ArrayRef<double> voxel_size, int64_t stride);
 
 }  // namespace dmcf

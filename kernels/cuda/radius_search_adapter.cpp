@@ -2,8 +2,6 @@
 // radius_search.cu.
 #include <torch/library.h>
 
-#include <limits>
-
 #include "checks.h"
 #include "cuda/adapter_common.h"
 
@@ -15,8 +13,6 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> radius_search_cuda(const at::Tens
                                                                   bool return_distances) {
   const char* op = "dmcf::radius_search";
   check_radius_search(op, points, queries, radius);
-  TORCH_CHECK(points.size(0) <= std::numeric_limits<int32_t>::max(), op,
-              ": argument 'points': expected fewer than 2^31 points (int32 indices), got ", points.size(0));
   const at::Tensor p = points.contiguous(), q = queries.contiguous();
   at::Tensor splits = at::empty({q.size(0) + 1}, points.options().dtype(at::kLong));
   at::Tensor index, distances = at::empty({0}, points.options());
