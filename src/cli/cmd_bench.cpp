@@ -8,15 +8,13 @@
 #include <torch/torch.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "config/config.h"
 #include "models/model_file.h"
@@ -35,30 +33,6 @@ const char* const kUsage =
     "  --sph-frames F    timed SPH frames per size (median reported), default 5; 0 skips the solver\n"
     "  --threads T       CPU threads, default 2\n"
     "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-long to_long(const std::string& flag, const std::string& v, long lo) {
-  char* end = nullptr;
-  errno = 0;
-  const long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end || errno || x < lo)
-    throw UsageError(flag + ": expected an integer >= " + std::to_string(lo) + ", found '" + v + "'");
-  return x;
-}
-
-std::vector<long> to_counts(const std::string& flag, const std::string& v) {
-  std::vector<long> counts;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = v.find(',', start);
-    counts.push_back(to_long(flag, v.substr(start, comma - start), 1));
-    if (comma == std::string::npos) return counts;
-    start = comma + 1;
-  }
-}
 
 // Median of fn's wall time in ms over `reps` runs after `warmup` runs.
 template <typename F>
@@ -131,32 +105,13 @@ int cmd_bench(const Args& args) {
   std::string model_path, config_path;
   std::vector<long> counts;
   long steps = 10, sph_frames = 5, threads = 2;
-  try {
-    for (size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a == "--help" || a == "-h") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      }
-      if (a != "--model" && a != "--config" && a != "--particles" && a != "--steps" && a != "--sph-frames" &&
-          a != "--threads")
-        throw UsageError("unexpected argument '" + a + "'");
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      const std::string& v = args[++i];
-      if (a == "--model") model_path = v;
-      else if (a == "--config") config_path = v;
-      else if (a == "--particles") {
-        const auto more = to_counts(a, v);
-        counts.insert(counts.end(), more.begin(), more.end());
-      } else if (a == "--steps") steps = to_long(a, v, 1);
-      else if (a == "--sph-frames") sph_frames = to_long(a, v, 0);
-      else threads = to_long(a, v, 1);
-    }
-    if (model_path.empty() == config_path.empty()) throw UsageError("give one of --model and --config");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "dmcf bench: %s\n%s", e.what(), kUsage);
-    return 2;
-  }
+  ArgParser p("dmcf bench", kUsage);
+  p.value("--model", &model_path).value("--config", &config_path).custom("--particles", [&](const std::string& v) {
+    for (const auto& n : split_list(v)) counts.push_back(to_integer<long>(n, 1));
+  });
+  p.integer("--steps", &steps, 1L).integer("--sph-frames", &sph_frames, 0L).integer("--threads", &threads, 1L);
+  if (const auto code = p.parse(args)) return *code;
+  if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};
   at::set_num_threads(static_cast<int>(threads));
   ModelPtr model;

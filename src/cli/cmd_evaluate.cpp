@@ -7,9 +7,9 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/common_flags.h"
 #include "data/progress.h"
 #include "eval/evaluate.h"
-#include "eval/options.h"
 
 namespace dmcf::cli {
 
@@ -31,34 +31,19 @@ int cmd_evaluate(const Args& args) {
       "  The density metric's r0 and the noise's particle radius (r0 / 2) come from the first --model.\n";
   eval::CommonFlags f;
   eval::EvaluateOptions o;
-  try {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const bool value = i + 1 < args.size();
-      if (args[i] == "--model" && value) o.models.push_back(args[++i]);
-      else if (args[i] == "--label" && value) o.labels.push_back(args[++i]);
-      else if (args[i] == "--baseline" && value) {
-        if (args[++i] != "advection") throw eval::UsageError("--baseline: expected 'advection', got '" + args[i] + "'");
-        o.advection = true;
-      } else if (args[i] == "--emd-every" && value) o.metrics.emd_every = eval::parse_integer(args[i], args[i + 1], 1), ++i;
-      else if (args[i] == "--sinkhorn-every" && value)
-        o.metrics.sinkhorn_every = eval::parse_integer(args[i], args[i + 1], 1), ++i;
-      else if (args[i] == "--sinkhorn-particles" && value)
-        o.metrics.sinkhorn_particles = eval::parse_integer(args[i], args[i + 1], 1), ++i;
-      else if (args[i] == "--help" || args[i] == "-h") {
-        std::printf("%s", usage.c_str());
-        return 0;
-      } else if (!eval::parse_common_flag(args, i, f))
-        throw eval::UsageError("unexpected argument '" + args[i] + "'");
-    }
-    if ((o.models.empty() && !o.advection) || f.data.empty() || f.out.empty())
-      throw eval::UsageError("--model (or --baseline advection), --data and --out are required");
-    if (!o.labels.empty() && o.labels.size() != o.models.size())
-      throw eval::UsageError("--label: expected one per --model (" + std::to_string(o.models.size()) + "), got " +
-                             std::to_string(o.labels.size()));
-  } catch (const eval::UsageError& e) {
-    std::fprintf(stderr, "dmcf evaluate: %s\n%s", e.what(), usage.c_str());
-    return 2;
-  }
+  std::string baseline;
+  ArgParser p("dmcf evaluate", usage);
+  p.repeated("--model", &o.models).repeated("--label", &o.labels).choice("--baseline", &baseline, {"advection"});
+  p.integer("--emd-every", &o.metrics.emd_every, int64_t(1));
+  p.integer("--sinkhorn-every", &o.metrics.sinkhorn_every, int64_t(1));
+  p.integer("--sinkhorn-particles", &o.metrics.sinkhorn_particles, int64_t(1));
+  add_common_flags(p, f);
+  if (const auto code = p.parse(args)) return *code;
+  o.advection = !baseline.empty();
+  if (o.models.empty() && !o.advection) return p.fail("--model (or --baseline advection) is required");
+  if (!o.labels.empty() && o.labels.size() != o.models.size())
+    return p.fail("--label: expected one per --model (" + std::to_string(o.models.size()) + "), got " +
+                  std::to_string(o.labels.size()));
   at::set_num_threads(f.threads ? f.threads : int(std::max(1u, std::thread::hardware_concurrency())));
   o.data = f.data;
   o.split = f.split;

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "export/export.h"
 #include "models/model_file.h"
@@ -16,22 +17,9 @@ int cmd_export(const Args& args) {
       "  writes forward(pos, vel, box, box_normals, gravity) -> (pos_next, vel_next) as TorchScript; load it\n"
       "  with torch::jit::load / torch.jit.load after loading libdmcf_ops.so\n";
   std::string model, out;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const bool value = i + 1 < args.size();
-    if (args[i] == "--model" && value) model = args[++i];
-    else if (args[i] == "--out" && value) out = args[++i];
-    else if (args[i] == "--help" || args[i] == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    } else {
-      std::fprintf(stderr, "dmcf export: unexpected argument '%s'\n%s", args[i].c_str(), usage);
-      return 2;
-    }
-  }
-  if (model.empty() || out.empty()) {
-    std::fprintf(stderr, "dmcf export: --model and --out are required\n%s", usage);
-    return 2;
-  }
+  ArgParser p("dmcf export", usage);
+  p.value("--model", &model).required().value("--out", &out).required();
+  if (const auto code = p.parse(args)) return *code;
   if (!std::filesystem::is_regular_file(model)) {
     std::fprintf(stderr, "dmcf export: --model %s: no such model file\n", model.c_str());
     return 1;

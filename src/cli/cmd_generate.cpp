@@ -4,9 +4,9 @@
 
 #include <chrono>
 #include <cstdio>
-#include <optional>
 #include <string>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/dataset.h"
 #include "sph/config.h"
@@ -70,53 +70,13 @@ class SceneProgress {
 
 int cmd_generate(const Args& args) {
   std::string config, out, format = "hdf5";
-  std::optional<std::uint64_t> seed;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    if (a != "--config" && a != "--out" && a != "--seed" && a != "--format") {
-      std::fprintf(stderr, "dmcf generate: unknown argument '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    }
-    if (i + 1 >= args.size()) {
-      std::fprintf(stderr, "dmcf generate: %s needs a value\n%s", a.c_str(), kUsage);
-      return 2;
-    }
-    const std::string& v = args[++i];
-    if (a == "--config") config = v;
-    if (a == "--out") out = v;
-    if (a == "--format") format = v;
-    if (a == "--seed") {
-      std::size_t used = 0;
-      unsigned long long s = 0;
-      try {
-        s = std::stoull(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != v.size() || v.empty() || v[0] == '-') {
-        std::fprintf(stderr, "dmcf generate: --seed: expected a non-negative integer, found '%s'\n%s", v.c_str(),
-                     kUsage);
-        return 2;
-      }
-      seed = s;
-    }
-  }
-  if (config.empty() || out.empty()) {
-    std::fprintf(stderr, "dmcf generate: expected --config and --out\n%s", kUsage);
-    return 2;
-  }
   sph::GenerateOptions options;
-  try {
-    options.format = data::format_from_name(format);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "dmcf generate: --format: %s\n%s", e.what(), kUsage);
-    return 2;
-  }
-  options.seed = seed;
+  ArgParser p("dmcf generate", kUsage);
+  p.value("--config", &config).required().value("--out", &out).required();
+  p.custom("--seed", [&](const std::string& v) { options.seed = to_integer<std::uint64_t>(v, 0); });
+  p.choice("--format", &format, {"hdf5", "gns", "dmcf"});
+  if (const auto code = p.parse(args)) return *code;
+  options.format = data::format_from_name(format);
   const sph::GeneratorConfig cfg = sph::load_config(config);
   SceneProgress progress(::isatty(STDERR_FILENO) == 1);
   options.progress = [&](const std::string& scene, long i, long n, long f, long frames) {

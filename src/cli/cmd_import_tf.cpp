@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "models/model_file.h"
 #include "models/tf_checkpoint.h"
@@ -13,23 +14,9 @@ namespace dmcf::cli {
 int cmd_import_tf(const Args& args) {
   const char* usage = "usage: dmcf import-tf --checkpoint DIR --config C --out M\n";
   std::string dir, config, out;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const bool value = i + 1 < args.size();
-    if (args[i] == "--checkpoint" && value) dir = args[++i];
-    else if (args[i] == "--config" && value) config = args[++i];
-    else if (args[i] == "--out" && value) out = args[++i];
-    else if (args[i] == "--help" || args[i] == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    } else {
-      std::fprintf(stderr, "dmcf import-tf: unexpected argument '%s'\n%s", args[i].c_str(), usage);
-      return 2;
-    }
-  }
-  if (dir.empty() || config.empty() || out.empty()) {
-    std::fprintf(stderr, "dmcf import-tf: --checkpoint, --config and --out are required\n%s", usage);
-    return 2;
-  }
+  ArgParser p("dmcf import-tf", usage);
+  p.value("--checkpoint", &dir).required().value("--config", &config).required().value("--out", &out).required();
+  if (const auto code = p.parse(args)) return *code;
   const config::Config c = config::load_config(config);
   ModelPtr model = build_model(c);
   auto* dmcf_model = dynamic_cast<DmcfImpl*>(model.get());

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <string>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/dataset.h"
 #include "data/progress.h"
@@ -39,27 +40,9 @@ const char* role_of(const data::Metadata& md, std::int64_t type) {
 int cmd_inspect(const Args& args) {
   std::string path;
   bool json = false;
-  for (const auto& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    if (a == "--json") {
-      json = true;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "dmcf inspect: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    } else if (path.empty()) {
-      path = a;
-    } else {
-      std::fprintf(stderr, "dmcf inspect: one PATH expected, found also '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    }
-  }
-  if (path.empty()) {
-    std::fprintf(stderr, "dmcf inspect: PATH missing\n%s", kUsage);
-    return 2;
-  }
+  ArgParser p("dmcf inspect", kUsage);
+  p.flag("--json", &json).positional("PATH", &path);
+  if (const auto code = p.parse(args)) return *code;
 
   const data::DataSet ds = data::open_dataset(path);
   const data::Metadata& md = ds.metadata;

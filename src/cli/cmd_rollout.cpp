@@ -7,8 +7,8 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/common_flags.h"
 #include "data/progress.h"
-#include "eval/options.h"
 #include "eval/rollout.h"
 
 namespace dmcf::cli {
@@ -23,20 +23,10 @@ int cmd_rollout(const Args& args) {
       "  --model M           the model\n") + eval::kCommonFlagsHelp;
   eval::CommonFlags f;
   std::string model;
-  try {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      if (args[i] == "--model" && i + 1 < args.size()) model = args[++i];
-      else if (args[i] == "--help" || args[i] == "-h") {
-        std::printf("%s", usage.c_str());
-        return 0;
-      } else if (!eval::parse_common_flag(args, i, f))
-        throw eval::UsageError("unexpected argument '" + args[i] + "'");
-    }
-    if (model.empty() || f.data.empty() || f.out.empty()) throw eval::UsageError("--model, --data and --out are required");
-  } catch (const eval::UsageError& e) {
-    std::fprintf(stderr, "dmcf rollout: %s\n%s", e.what(), usage.c_str());
-    return 2;
-  }
+  ArgParser p("dmcf rollout", usage);
+  p.value("--model", &model).required();
+  add_common_flags(p, f);
+  if (const auto code = p.parse(args)) return *code;
   at::set_num_threads(f.threads ? f.threads : int(std::max(1u, std::thread::hardware_concurrency())));
 
   const eval::NamedModel m = eval::load_any_model(model);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "config/config.h"
 #include "models/model_file.h"
@@ -68,21 +69,9 @@ std::vector<Row> layer_rows(const torch::nn::Module& model) {
 
 int cmd_summary(const Args& args) {
   std::string config;
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--config" && i + 1 < args.size())
-      config = args[++i];
-    else if (args[i] == "--help" || args[i] == "-h") {
-      std::printf("usage: dmcf summary --config C\n  prints the model's layers and `parameters: N`\n");
-      return 0;
-    } else {
-      std::fprintf(stderr, "dmcf summary: unexpected argument '%s'\nusage: dmcf summary --config C\n", args[i].c_str());
-      return 2;
-    }
-  }
-  if (config.empty()) {
-    std::fprintf(stderr, "dmcf summary: --config is required\nusage: dmcf summary --config C\n");
-    return 2;
-  }
+  ArgParser p("dmcf summary", "usage: dmcf summary --config C\n  prints the model's layers and `parameters: N`\n");
+  p.value("--config", &config).required();
+  if (const auto code = p.parse(args)) return *code;
   const config::Config c = config::load_config(config);
   ModelPtr model = build_model(c);
   std::printf("model %s (%s): %dD\n\n", c.model.name.c_str(), config.c_str(), model->dim());

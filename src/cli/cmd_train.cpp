@@ -1,12 +1,12 @@
 // `dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume] [--threads N]`.
 #include <ATen/Parallel.h>
 
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/progress.h"
 #include "train/trainer.h"
@@ -28,32 +28,10 @@ int cmd_train(const Args& args) {
   // Ranks sharing a machine share its cores: there OMP_NUM_THREADS (launch.sh sets cores / ranks) is the default.
   if (const char* omp = std::getenv("OMP_NUM_THREADS"); run.dist.world_size > 1 && omp && std::atoi(omp) > 0)
     threads = std::atoi(omp);
-  for (size_t i = 0; i < args.size(); ++i) {
-    const bool value = i + 1 < args.size();
-    if (args[i] == "--config" && value) config = args[++i];
-    else if (args[i] == "--data" && value) data = args[++i];
-    else if (args[i] == "--out" && value) out = args[++i];
-    else if (args[i] == "--set" && value) overrides.push_back(args[++i]);
-    else if (args[i] == "--resume") run.resume = true;
-    else if (args[i] == "--threads" && value) {
-      const std::string& t = args[++i];
-      if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos || std::stoi(t) < 1) {
-        std::fprintf(stderr, "dmcf train: --threads: expected an integer >= 1, got '%s'\n%s", t.c_str(), usage);
-        return 2;
-      }
-      threads = std::stoi(t);
-    } else if (args[i] == "--help" || args[i] == "-h") {
-      std::printf("%s", usage);
-      return 0;
-    } else {
-      std::fprintf(stderr, "dmcf train: unexpected argument '%s'\n%s", args[i].c_str(), usage);
-      return 2;
-    }
-  }
-  if (config.empty()) {
-    std::fprintf(stderr, "dmcf train: --config is required\n%s", usage);
-    return 2;
-  }
+  ArgParser p("dmcf train", usage);
+  p.value("--config", &config).required().value("--data", &data).value("--out", &out).repeated("--set", &overrides);
+  p.flag("--resume", &run.resume).integer("--threads", &threads, 1);
+  if (const auto code = p.parse(args)) return *code;
   if (!data.empty()) {  // a single-quoted YAML scalar takes any path
     std::string quoted = "'";
     for (char ch : data) quoted += ch == '\'' ? std::string("''") : std::string(1, ch);

@@ -2,11 +2,14 @@
 
 #include <cstdio>
 
+#include "cli/arguments.h"
 #include "cli/commands.h"
 
 namespace dmcf::cli {
 
-int cmd_version(const Args&) {
+int cmd_version(const Args& args) {
+  ArgParser p("dmcf version", "usage: dmcf version\n  prints the dmcf and LibTorch versions\n");
+  if (const auto code = p.parse(args)) return *code;
   std::printf("dmcf 0.1.0 (LibTorch %s)\n", TORCH_VERSION);
   return 0;
 }

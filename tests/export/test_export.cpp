@@ -179,7 +179,7 @@ TEST_CASE("export: errors name the problem and leave no output file", "[eval]") 
   dmcf::save_model(dir / "ramps.dmcf", dmcf_config, *dmcf::build_model(dmcf_config));
   r = run(dmcf + " export --model " + (dir / "ramps.dmcf"), dir);
   CHECK(r.status == 2);
-  CHECK_THAT(r.err, Catch::Contains("--model and --out are required"));
+  CHECK_THAT(r.err, Catch::Contains("dmcf export: --out is required"));
   r = run(dmcf + " export --model " + (dir / "ramps.dmcf") + " --out " + (dir / "no/such/dir/model.pt"), dir);
   CHECK(r.status == 1);
   CHECK_THAT(r.err, Catch::Contains("model.pt: cannot write the TorchScript file"));

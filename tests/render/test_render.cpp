@@ -10,8 +10,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -407,12 +409,22 @@ TEST_CASE("bad inputs name what is wrong and leave no output", "[eval]") {
   CHECK_THAT(render("r.h5", "nodir/a.gif", none), Catch::Contains("nodir") && Catch::Contains("does not exist"));
   CHECK(dir.entries() == inputs);
 
-  // The command: flags are checked and named; errors throw (main prints them and exits 1) or return 2.
+  // The command: bad flags are usage errors (the message on stderr, exit code 2); data errors throw (main prints
+  // them and exits 1).
   using dmcf::cli::cmd_render;
   const std::string r = dir / "r.h5";
-  CHECK_THAT(error_of([&] { cmd_render({"--rollout", r, "--every", "0"}); }),
-             Catch::Contains("--every") && Catch::Contains("'0'"));
-  CHECK_THAT(error_of([&] { cmd_render({"--rollout", r, "--size", "640"}); }), Catch::Contains("--size") && Catch::Contains("WxH"));
+  const auto usage_error = [](const std::vector<std::string>& args) {
+    std::ostringstream err;
+    std::streambuf* const cerr = std::cerr.rdbuf(err.rdbuf());
+    const int code = cmd_render(args);
+    std::cerr.rdbuf(cerr);
+    CHECK(code == 2);
+    return err.str();
+  };
+  CHECK_THAT(usage_error({"--rollout", r, "--every", "0"}),
+             Catch::StartsWith("dmcf render: --every: expected an integer >= 1, got '0'\n"));
+  CHECK_THAT(usage_error({"--rollout", r, "--size", "640"}),
+             Catch::StartsWith("dmcf render: --size: expected WxH (e.g. 640x320), got '640'\n"));
   CHECK_THAT(error_of([&] { cmd_render({"--rollout", r, "--out", dir / "x.webm"}); }), Catch::Contains(".webm"));
   CHECK(cmd_render({"--rollout", r, "--colour", "red"}) == 2);
   CHECK(cmd_render({"--out", dir / "x.gif"}) == 2);

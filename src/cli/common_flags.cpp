@@ -1,0 +1,27 @@
+#include "cli/common_flags.h"
+
+namespace dmcf::cli {
+
+void add_common_flags(ArgParser& p, eval::CommonFlags& f) {
+  eval::RolloutOptions& r = f.rollout;
+  p.value("--data", &f.data).required().value("--split", &f.split).value("--out", &f.out).required();
+  p.integer("--steps", &r.steps, int64_t(1));
+  p.custom("--trajectories", [&r](const std::string& v) {
+    r.trajectories.clear();
+    for (const auto& part : split_list(v)) r.trajectories.push_back(to_integer<int64_t>(part, 0));
+    if (r.trajectories.empty()) throw BadValue("indices I,J,...");
+  });
+  p.custom("--gravity", [&r](const std::string& v) {
+    r.gravity.clear();
+    for (const auto& part : split_list(v)) r.gravity.push_back(to_real(part));
+    if (r.gravity.size() != 2 && r.gravity.size() != 3) throw BadValue("gx,gy or gx,gy,gz");
+  });
+  p.real("--noise", &r.noise_percent, 0);
+  p.custom("--subsample", [&r](const std::string& v) {
+    r.subsample = to_real(v);
+    if (!(r.subsample > 0 && r.subsample <= 1)) throw BadValue("a fraction in (0, 1]");
+  });
+  p.integer("--seed", &r.seed, std::uint64_t(0)).integer("--threads", &f.threads, 1);
+}
+
+}  // namespace dmcf::cli
