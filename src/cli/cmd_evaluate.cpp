@@ -27,9 +27,9 @@ int cmd_evaluate(const Args& args) {
       "  --sinkhorn-every K  Sinkhorn divergence on every K-th frame and the last (default 10; ~3 s a frame at\n"
       "                      2,300 particles)\n"
       "  --sinkhorn-particles N  Sinkhorn on at most N random fluid particles (default 2000)\n") +
-      eval::kCommonFlagsHelp +
+      kCommonFlagsHelp +
       "  The density metric's r0 and the noise's particle radius (r0 / 2) come from the first --model.\n";
-  eval::CommonFlags f;
+  CommonFlags f;
   eval::EvaluateOptions o;
   std::string baseline;
   ArgParser p("dmcf evaluate", usage);

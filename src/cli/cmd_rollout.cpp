@@ -20,8 +20,8 @@ int cmd_rollout(const Args& args) {
       "  from the first frame it can start from, fed its own output; non-fluid particles keep their ground\n"
       "  truth. Writes OUT/rollout.h5 (groups 00000, ...: position, ground_truth, particle_type, fluid,\n"
       "  boundary; frame 0 is the ground-truth start). --steps past the data's end rolls on without ground_truth.\n"
-      "  --model M           the model\n") + eval::kCommonFlagsHelp;
-  eval::CommonFlags f;
+      "  --model M           the model\n") + kCommonFlagsHelp;
+  CommonFlags f;
   std::string model;
   ArgParser p("dmcf rollout", usage);
   p.value("--model", &model).required();

@@ -2,7 +2,20 @@
 
 namespace dmcf::cli {
 
-void add_common_flags(ArgParser& p, eval::CommonFlags& f) {
+const char* const kCommonFlagsHelp =
+    "  --data DIR          the data set (GNS, DMCF or HDF5)\n"
+    "  --split S           the split to roll out (default test)\n"
+    "  --steps K           steps per trajectory (default: every remaining frame)\n"
+    "  --trajectories I,J  indices within the split (default: all)\n"
+    "  --gravity gx,gy[,gz]  replaces the data's gravity\n"
+    "  --noise P           input position noise: Gaussian, std P % of the particle radius (model radius / 2),\n"
+    "                      one offset per particle over all input frames (paper Table 9)\n"
+    "  --subsample F       keep a random fraction F of the fluid particles, kernels scaled by (1/F)^(1/dim)\n"
+    "                      (paper Table 10)\n"
+    "  --seed N            noise and subsampling draws (default 0)\n"
+    "  --threads N         intra-op threads (default: one per core)\n";
+
+void add_common_flags(ArgParser& p, CommonFlags& f) {
   eval::RolloutOptions& r = f.rollout;
   p.value("--data", &f.data).required().value("--split", &f.split).value("--out", &f.out).required();
   p.integer("--steps", &r.steps, int64_t(1));

@@ -1,13 +1,24 @@
-// The flags that `dmcf rollout` and `dmcf evaluate` share (eval::CommonFlags; their help is
-// eval::kCommonFlagsHelp), declared on the commands' parser.
+// The flags that `dmcf rollout` and `dmcf evaluate` share, declared on the commands' parser.
 #pragma once
 
+#include <string>
+
 #include "cli/arguments.h"
-#include "eval/options.h"
+#include "eval/rollout.h"
 
 namespace dmcf::cli {
 
-// --data and --out are required.
-void add_common_flags(ArgParser& p, eval::CommonFlags& f);
+struct CommonFlags {
+  std::string data, split = "test", out;
+  eval::RolloutOptions rollout;
+  int threads = 0;  // 0: one per core
+};
+
+// --data, --split, --out (--data and --out required), --steps, --trajectories, --gravity, --noise,
+// --subsample, --seed, --threads.
+void add_common_flags(ArgParser& p, CommonFlags& f);
+
+// Their usage lines.
+extern const char* const kCommonFlagsHelp;
 
 }  // namespace dmcf::cli

@@ -4,7 +4,6 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(dmcf_eval STATIC
   rollout.cpp
   evaluate.cpp
-  options.cpp
 )
 target_include_directories(dmcf_eval SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dmcf_eval
