@@ -266,6 +266,7 @@ std::uint64_t scene_seed(std::uint64_t seed, const std::string& split, long inde
 }
 
 Scene sample_random_scene(const GeneratorConfig& c, std::uint64_t seed) {
+  if (!c.random) throw std::invalid_argument(c.file + ": no 'random' recipe to sample a scene from");
   const RandomRecipe& rr = *c.random;
   Rng rng(seed);
   Scene s;

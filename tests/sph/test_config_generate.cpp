@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <unistd.h>
 
 #include "data/dataset.h"
@@ -62,15 +63,20 @@ TEST_CASE("every shipped config parses and the demo recipe stays small", "[sph]"
     ++count;
   }
   CHECK(count >= 8);
+  // The demo's dam breaks: every split has a scene, each small enough for minutes of training.
   const GeneratorConfig demo = load_config((dir / "demo.yaml").string());
-  for (int i = 0; i < 20; ++i) {
-    const Scene s = sample_random_scene(demo, scene_seed(demo.seed, "train", i, 0));
-    const auto n = sample_scene(s, demo.solver.dx, demo.solver.wall_layers).fluid.size() / 2;
-    CHECK(n >= 50);
-    CHECK(n <= 3000);
-    double g = std::hypot(s.gravity[0], s.gravity[1]);
-    CHECK(g <= 1.5 * 9.81);
+  CHECK(!demo.random);
+  std::map<std::string, int> per_split;
+  for (const FixedScene& f : demo.scenes) {
+    INFO(f.scene.name);
+    ++per_split[f.split];
+    const auto n = sample_scene(f.scene, demo.solver.dx, demo.solver.wall_layers).fluid.size() / 2;
+    CHECK(n >= 500);
+    CHECK(n <= 1500);
+    CHECK(std::hypot(f.scene.gravity[0], f.scene.gravity[1]) <= 1.5 * 9.81);
   }
+  CHECK(per_split == std::map<std::string, int>{{"test", 1}, {"train", 6}, {"valid", 1}});
+  CHECK_THROWS_WITH(sample_random_scene(demo, 1), Catch::Contains("no 'random' recipe"));
 }
 
 TEST_CASE("random scenes depend on the seed only", "[sph]") {
