@@ -1,4 +1,4 @@
-# The CConv baseline for the demo (configs/data/demo.yaml: the WBC-SPH spacing 0.01 in the unit square;
+# The CConv baseline for the demo (configs/data/demo.yaml: dam breaks at the WBC-SPH spacing 0.01;
 # `dmcf generate --config configs/data/demo.yaml --out data/demo`). Model as configs/cconv_wbc_sph.yaml.
 data:
   path: data/demo
