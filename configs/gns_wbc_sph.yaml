@@ -8,12 +8,8 @@ model:
   dim: 2
   dt: 0.0025
   connectivity_radius: 0.02  # 2 particle spacings, as GNS's water data sets
-  # Normalisation statistics: estimates for the WBC-SPH scale (speeds ~0.5 m/s: 1.25e-3 per step; g dt^2 =
-  # 6.1e-5 per step, pressure forces a few g). Replace them by the data set's metadata.json values.
-  vel_mean: [0, 0]
-  vel_std: [0.00125, 0.00125]
-  acc_mean: [0, 0]
-  acc_std: [0.0002, 0.0002]
+  # vel_mean, vel_std, acc_mean, acc_std (per axis, position units per step) are left out: `dmcf train` takes
+  # them from the data set's metadata (GNS's metadata.json, or what our writers computed from the data).
   bounds: [[0, 1], [0, 1]]   # the unit-square box
   latent: 128
   hidden_layers: 2

@@ -310,11 +310,35 @@ WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector
   return out;
 }
 
-int train(const config::Config& config, const RunOptions& run) {
+// GNS normalises with its data set's statistics (metadata.json): a gns config that leaves vel_mean, vel_std,
+// acc_mean or acc_std out takes them from the data set's metadata (GNS files carry them; our writers compute
+// them), through the effective config, so that RUN/config.yaml and the model file keep them.
+config::Config with_dataset_statistics(const config::Config& given, const data::Metadata& md) {
+  if (given.model.name != "gns") return given;
+  const GnsOptions& o = given.model.gns;
+  const std::pair<const char*, std::pair<const std::vector<double>*, const std::vector<double>*>> keys[] = {
+      {"vel_mean", {&o.vel_mean, &md.vel_mean}}, {"vel_std", {&o.vel_std, &md.vel_std}},
+      {"acc_mean", {&o.acc_mean, &md.acc_mean}}, {"acc_std", {&o.acc_std, &md.acc_std}}};
+  std::vector<std::string> overrides;
+  for (const auto& [key, values] : keys) {
+    const auto& [mine, data] = values;
+    if (!mine->empty() || data->size() != std::size_t(o.dim)) continue;
+    std::ostringstream v;
+    v.precision(17);
+    v << "model." << key << "=[";
+    for (std::size_t i = 0; i < data->size(); ++i) v << (i ? ", " : "") << (*data)[i];
+    overrides.push_back(v.str() + "]");
+  }
+  return overrides.empty() ? given : config::parse_config(given.text, given.file, overrides);
+}
+
+int train(const config::Config& given, const RunOptions& run) {
+  if (given.data.path.empty())
+    throw std::runtime_error(given.file + ": no data set: set data.path in the config or pass --data");
+  const data::DataSet ds = data::open_dataset(given.data.path);
+  const config::Config config = with_dataset_statistics(given, ds.metadata);
   const config::TrainConfig& c = config.train;
   const fs::path out = run.out;
-  if (config.data.path.empty())
-    throw std::runtime_error(config.file + ": no data set: set data.path in the config or pass --data");
   const int world = run.dist.world_size;
   if (world > 1 && c.batch_size < world)
     throw std::runtime_error(config.file + ": train.batch_size (" + std::to_string(c.batch_size) +
@@ -325,7 +349,6 @@ int train(const config::Config& config, const RunOptions& run) {
   const bool lead = rank == 0;  // the only rank that writes into the run directory and logs
   torch::manual_seed(static_cast<uint64_t>(c.seed));
   const ModelPtr model = build_model(config);
-  const data::DataSet ds = data::open_dataset(config.data.path);
   const scene::SceneOptions scene_options{config.data.gravity, model->dim()};
   const std::vector<scene::Scene> scenes =
       scene::load_split(ds, config.data.train_split, scene_options, config.data.train_fraction);

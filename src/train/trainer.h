@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "config/config.h"
+#include "data/dataset.h"
 #include "models/step_model.h"
 #include "scene/scene.h"
 #include "train/distributed.h"
@@ -84,5 +85,9 @@ struct RunOptions {
 // all ranks take the single-process step. Only rank 0 writes into `run.out` and logs; a signal on any rank
 // stops all ranks at the same iteration; a failed or silent rank makes the others throw after the timeout.
 int train(const config::Config& config, const RunOptions& run);
+
+// A gns config with vel_mean, vel_std, acc_mean or acc_std left out gets the data set's values (GNS's
+// metadata.json convention) in its effective config; other configs come back unchanged.
+config::Config with_dataset_statistics(const config::Config& config, const data::Metadata& metadata);
 
 }  // namespace dmcf::train

@@ -140,6 +140,27 @@ TEST_CASE("input noise: DMCF jitter on the first frame, GNS random walk on the v
   CHECK(one.positions[0].std().item<double>() == Approx(std).epsilon(0.02));
 }
 
+TEST_CASE("gns: statistics left out of the config come from the data set's metadata", "[train]") {
+  dmcf::data::Metadata md;
+  md.vel_mean = {1e-5, -2e-5};
+  md.vel_std = {1.25e-3, 2.5e-3};
+  md.acc_mean = {0, -6.1e-5};
+  md.acc_std = {2e-4, 3e-4};
+  const std::string gns = "model: {name: gns, dim: 2, vel_std: [1, 2]}\n";
+  const auto c = dmcf::train::with_dataset_statistics(dmcf::config::parse_config(gns, "g.yaml"), md);
+  CHECK(c.model.gns.vel_std == std::vector<double>{1, 2});  // given: kept
+  CHECK(c.model.gns.vel_mean == md.vel_mean);
+  CHECK(c.model.gns.acc_mean == md.acc_mean);
+  CHECK(c.model.gns.acc_std == md.acc_std);
+  // Through the effective config text, which the run directory and the model file keep.
+  CHECK(dmcf::config::parse_config(c.text, "effective").model.gns.acc_std == md.acc_std);
+  // Statistics of another dimension are not used; other models are not touched.
+  md.acc_std = {1, 2, 3};
+  CHECK(dmcf::train::with_dataset_statistics(dmcf::config::parse_config(gns, "g.yaml"), md).model.gns.acc_std.empty());
+  const auto d = dmcf::train::with_dataset_statistics(dmcf::config::parse_config(std::string(kModel), "d.yaml"), md);
+  CHECK(d.text == dmcf::config::parse_config(std::string(kModel), "d.yaml").text);
+}
+
 TEST_CASE("a training step's gradient equals float64 central differences", "[train]") {
   at::manual_seed(3);
   const auto cfg = dmcf::config::parse_config(kModel, "tiny");
