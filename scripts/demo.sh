@@ -78,8 +78,10 @@ step "training the demo CConv baseline (configs/cconv_demo.yaml)"
 "$dmcf" train --config configs/cconv_demo.yaml --data "$data" --out "$work/runs/cconv" "${sets[@]}"
 
 step "evaluating on the test split"
+# Exact EMD takes ~1 s a frame at the demo's 900 particles: every 10th frame (and the last) keeps the
+# evaluation at minutes.
 "$dmcf" evaluate --model "$work/runs/dmcf/model" --label dmcf --model "$work/runs/cconv/model" --label cconv \
-  --baseline advection --data "$data" --split test --out "$work/eval"
+  --baseline advection --data "$data" --split test --emd-every 10 --out "$work/eval"
 cp "$work/eval/results.md" "$work/eval/results.json" "$work/eval/metrics.png" "$work/"
 
 step "exporting the DMCF model to TorchScript"
