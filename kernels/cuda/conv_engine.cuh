@@ -290,27 +290,38 @@ void fill_im2col(const Lists<Index>& list, const Corners<T>& corners, const Feat
   check_launch("dmcf::cuda im2col_kernel");
 }
 
+// The im2col of the rows in chunks that fit the scratch memory: gemm(h, a, k, first, count) is called per chunk
+// with a = the [count, k] im2col (k = cells * channels) of rows first..first+count-1.
+template <typename T, typename Index, typename Gemm>
+void for_each_im2col_chunk(const Lists<Index>& list, const Corners<T>& corners, const Features<T>& f, int cells,
+                           const Context& ctx, Gemm&& gemm_chunk) {
+  const int64_t width = int64_t(cells) * f.channels;
+  const int k = checked_int(width, "dmcf::cuda im2col width (cells * channels)");
+  const int64_t chunk = chunk_rows(list.rows, width);
+  T* a = ctx.scratch->get<T>(chunk * width);
+  const cublasHandle_t h = blas_handle(ctx.stream);
+  for (int64_t first = 0; first < list.rows; first += chunk) {
+    const int64_t count = std::min(chunk, list.rows - first);
+    fill_im2col(list, corners, f, width, first, count, a, ctx);
+    gemm_chunk(h, static_cast<const T*>(a), k, first, count);
+  }
+}
+
 // out[r] += sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
 // filters: [cells, C, cout] row-major; out: [rows, cout].
 template <typename T, typename Index>
 void apply(const Lists<Index>& list, const Corners<T>& corners, const Features<T>& f, int cells, const T* filters,
            int cout, T* out, const Context& ctx) {
   if (list.rows == 0 || f.channels == 0 || cout == 0) return;
-  const int64_t width = int64_t(cells) * f.channels;
-  const int k = checked_int(width, "dmcf::cuda im2col width (cells * channels)");
-  const int64_t chunk = chunk_rows(list.rows, width);
-  T* a = ctx.scratch->get<T>(chunk * width);
-  const cublasHandle_t h = blas_handle(ctx.stream);
   const T one = T(1);
-  for (int64_t first = 0; first < list.rows; first += chunk) {
-    const int64_t count = std::min(chunk, list.rows - first);
-    fill_im2col(list, corners, f, width, first, count, a, ctx);
+  for_each_im2col_chunk(list, corners, f, cells, ctx, [&](cublasHandle_t h, const T* a, int k, int64_t first,
+                                                          int64_t count) {
     // Row-major out[count, cout] += a[count, width] x filters[width, cout]: cuBLAS sees the column-major
     // transposes, out^T = filters^T a^T.
     check_blas(gemm(h, CUBLAS_OP_N, CUBLAS_OP_N, cout, int(count), k, &one, filters, cout, a, k, &one,
                     out + first * cout, cout),
                "cublas gemm (apply)");
-  }
+  });
 }
 
 // grad_filters[cell, :, :] += sum over rows and edges: (weight * feature(edge)) grad_out[r]^T, i.e.
@@ -319,21 +330,15 @@ template <typename T, typename Index>
 void filter_gradient(const Lists<Index>& list, const Corners<T>& corners, const Features<T>& f, int cells,
                      const T* grad_out, int cout, T* grad_filters, const Context& ctx) {
   if (list.rows == 0 || f.channels == 0 || cout == 0) return;
-  const int64_t width = int64_t(cells) * f.channels;
-  const int k = checked_int(width, "dmcf::cuda im2col width (cells * channels)");
-  const int64_t chunk = chunk_rows(list.rows, width);
-  T* a = ctx.scratch->get<T>(chunk * width);
-  const cublasHandle_t h = blas_handle(ctx.stream);
   const T one = T(1);
-  for (int64_t first = 0; first < list.rows; first += chunk) {
-    const int64_t count = std::min(chunk, list.rows - first);
-    fill_im2col(list, corners, f, width, first, count, a, ctx);
+  for_each_im2col_chunk(list, corners, f, cells, ctx, [&](cublasHandle_t h, const T* a, int k, int64_t first,
+                                                          int64_t count) {
     // Row-major grad_filters[width, cout] += a^T[width, count] x grad_out[count, cout]; column-major:
     // grad_filters^T (cout x width) += grad_out^T (cout x count) x a (count x width).
     check_blas(gemm(h, CUBLAS_OP_N, CUBLAS_OP_T, cout, k, int(count), &one, grad_out + first * cout, cout, a, k,
                     &one, grad_filters, cout),
                "cublas gemm (filter gradient)");
-  }
+  });
 }
 
 }  // namespace dmcf::cuda::detail
