@@ -106,6 +106,91 @@ void map_chunk(impl::Mapping m, int n, T* x, T* y, T* z, const T* ex, const T* e
   }
 }
 
+// The corners along each axis, one axis at a time so that the loop over the chunk vectorises (the
+// interpolation switch inside impl::axis_corners is invariant in it).
+template <typename T>
+struct AxisChunk {
+  alignas(64) int i0[kCornerChunk], i1[kCornerChunk];
+  alignas(64) T w0[kCornerChunk], w1[kCornerChunk];
+};
+
+template <impl::Interpolation I, typename T>
+void axis_chunk(const impl::FilterGeometry<T>& g, int axis, int n, const T* u, AxisChunk<T>& out) {
+  const int size = g.size[axis];
+  const bool align = g.align_corners;
+  const T offset = g.offset[axis];
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    const impl::AxisCorners<T> a = impl::axis_corners_of<I>(size, align, offset, u[i]);
+    out.i0[i] = a.index[0];
+    out.i1[i] = I == impl::Interpolation::NearestNeighbor ? a.index[0] : a.index[1];
+    out.w0[i] = a.weight[0];
+    out.w1[i] = I == impl::Interpolation::NearestNeighbor ? T(0) : a.weight[1];
+  }
+}
+
+template <typename T>
+void axis_chunk(const impl::FilterGeometry<T>& g, int axis, int n, const T* u, AxisChunk<T>& out) {
+  using impl::Interpolation;
+  if (g.size[axis] == 1) {  // impl::axis_corners: cell 0, weight 1
+    std::fill_n(out.i0, n, 0);
+    std::fill_n(out.i1, n, 0);
+    std::fill_n(out.w0, n, T(1));
+    std::fill_n(out.w1, n, T(0));
+    return;
+  }
+  switch (g.interpolation) {
+    case Interpolation::NearestNeighbor: return axis_chunk<Interpolation::NearestNeighbor>(g, axis, n, u, out);
+    case Interpolation::Linear: return axis_chunk<Interpolation::Linear>(g, axis, n, u, out);
+    case Interpolation::LinearBorder: return axis_chunk<Interpolation::LinearBorder>(g, axis, n, u, out);
+  }
+}
+
+// Writes the corners of n edges (CX x CY x CZ per edge, x fastest: impl::unit_cube_corners' order), each
+// weight times the edge's scale.
+template <int CX, int CY, int CZ, typename T>
+void combine_corners(const AxisChunk<T> (&a)[3], int W, int HW, int n, const T* scale, int32_t* cell, T* weight) {
+  constexpr int kPer = CX * CY * CZ;
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    int k = 0;
+    for (int iz = 0; iz < CZ; ++iz)
+      for (int iy = 0; iy < CY; ++iy)
+        for (int ix = 0; ix < CX; ++ix, ++k) {
+          const int cz = iz ? a[2].i1[i] : a[2].i0[i], cy = iy ? a[1].i1[i] : a[1].i0[i];
+          const int cx = ix ? a[0].i1[i] : a[0].i0[i];
+          const T wz = iz ? a[2].w1[i] : a[2].w0[i], wy = iy ? a[1].w1[i] : a[1].w0[i];
+          const T wx = ix ? a[0].w1[i] : a[0].w0[i];
+          cell[i * kPer + k] = cz * HW + cy * W + cx;
+          weight[i * kPer + k] = wz * wy * wx * scale[i];
+        }
+  }
+}
+
+// The corners of a chunk of mapped positions u = (x, y, z).
+template <typename T>
+void store_corners(const impl::FilterGeometry<T>& g, int n, const T* x, const T* y, const T* z, const T* scale,
+                   int32_t* cell, T* weight) {
+  AxisChunk<T> a[3];
+  const T* u[3] = {x, y, z};
+  for (int axis = 0; axis < 3; ++axis) axis_chunk(g, axis, n, u[axis], a[axis]);
+  const int W = g.size[0], HW = g.size[0] * g.size[1];
+  // Corners per axis: 2 for a linear mode on an axis of size > 1, else 1 (FilterGeometry::num_corners).
+  const bool linear = g.interpolation != impl::Interpolation::NearestNeighbor;
+  const int cx = linear && g.size[0] > 1 ? 2 : 1, cy = linear && g.size[1] > 1 ? 2 : 1;
+  const int cz = linear && g.size[2] > 1 ? 2 : 1;
+  switch (cx * 100 + cy * 10 + cz) {
+    case 221: return combine_corners<2, 2, 1>(a, W, HW, n, scale, cell, weight);
+    case 222: return combine_corners<2, 2, 2>(a, W, HW, n, scale, cell, weight);
+    case 111: return combine_corners<1, 1, 1>(a, W, HW, n, scale, cell, weight);
+    case 211: return combine_corners<2, 1, 1>(a, W, HW, n, scale, cell, weight);
+    case 121: return combine_corners<1, 2, 1>(a, W, HW, n, scale, cell, weight);
+    case 112: return combine_corners<1, 1, 2>(a, W, HW, n, scale, cell, weight);
+    case 212: return combine_corners<2, 1, 2>(a, W, HW, n, scale, cell, weight);
+    default: return combine_corners<1, 2, 2>(a, W, HW, n, scale, cell, weight);
+  }
+}
+
 }  // namespace detail
 
 // Corners of every edge of rows with positions row_pos and edge sources src (relative position
@@ -160,17 +245,8 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
         scale[i] = s;
       }
       detail::map_chunk(geometry.mapping, static_cast<int>(n), x, y, z, ex, ey, ez);
-      for (int i = 0; i < n; ++i) {
-        const T u[3] = {x[i], y[i], z[i]};
-        int cell[impl::kMaxCorners];
-        T weight[impl::kMaxCorners];
-        impl::unit_cube_corners(geometry, u, cell, weight);
-        const int64_t o = (e0 + i) * c.per_edge;
-        for (int k = 0; k < c.per_edge; ++k) {
-          c.cell[o + k] = cell[k];
-          c.weight[o + k] = weight[k] * scale[i];
-        }
-      }
+      detail::store_corners(geometry, static_cast<int>(n), x, y, z, scale, &c.cell[e0 * c.per_edge],
+                            &c.weight[e0 * c.per_edge]);
     }
   }
   return c;
@@ -345,11 +421,27 @@ int64_t live_corners(const EdgeCorners<T>& corners) {
 // Dense im2col when the corners of an average row cover at least half of the cells.
 inline bool prefer_dense(int64_t live, int64_t rows, int cells) { return 2 * live >= rows * int64_t(cells); }
 
-// Work grouped by source costs sources * cells products of the filter; grouped by row (the im2col), one
-// per touched (row, cell) pair. Grouping by source wins when many rows read few sources: the feature
-// gradient of a fine-from-coarse convolution, the forward and filter gradient of a coarse-to-fine one.
+// The filter gradient grouped by source costs sources * cells products of the filter; grouped by row (the
+// im2col), one per touched (row, cell) pair. Grouping by source wins when many rows read few sources (a
+// coarse-to-fine convolution).
 inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int cells) {
   return 2 * sources * int64_t(cells) < std::min(live, rows * int64_t(cells));
+}
+
+// apply() with source features, in multiply-adds: the im2col fills cin values per live corner and
+// multiplies at most one [cin, cout] filter per touched (row, cell) pair; transform-first multiplies every
+// (source, cell) and then gathers cout values per live corner from rows of H [sources, cells, cout] in
+// random order. Measured on DMCF's coarse-to-fine convolutions (2 cores, AMD EPYC): a gathered value costs
+// about as much as 4 multiply-adds while H stays in cache (2.5 MB) and 24 once it does not (33 MB), which
+// makes the im2col faster for all of them (e.g. 14 against 33 ms, 15k rows from 4k sources, 16 -> 32).
+template <typename T>
+bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells, int cin, int cout) {
+  const double pairs = std::min(double(live), double(rows) * cells);
+  const double im2col = double(live) * cin + pairs * cin * cout;
+  const double h_bytes = double(sources) * cells * cout * sizeof(T);
+  const double per_gathered = h_bytes <= double(4 << 20) ? 4 : 24;
+  const double transform = double(sources) * cells * cin * cout + double(live) * cout * per_gathered;
+  return transform < im2col;
 }
 
 // Rows per block: the dense im2col block stays near 256 KB (L2); sparse blocks are larger so that the
@@ -416,7 +508,8 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int C = f.channels;
   if (list.rows == 0 || C == 0 || cout == 0) return;
   const int64_t live = detail::live_corners(corners);
-  if (f.mode == FeatureMode::Source && detail::prefer_by_source(live, list.rows, f.sources, cells))
+  if (f.mode == FeatureMode::Source &&
+      detail::prefer_transform_first<T>(live, list.rows, f.sources, cells, C, cout))
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);

@@ -159,23 +159,15 @@ struct AxisCorners {
   T weight[2];
 };
 
-template <typename T>
-DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
+// The corners along an axis of size > 1, the interpolation fixed at compile time (so that loops over
+// positions vectorise); axis_corners below is the general entry point.
+// s: the axis' size; offset: the geometry's offset along it.
+template <Interpolation I, typename T>
+DMCF_HD AxisCorners<T> axis_corners_of(int s, bool align_corners, T offset, T u) {
   AxisCorners<T> r;
-  const int s = g.size[axis];
-  if (s == 1) {  // a size-1 axis (2D data) always maps to cell 0 with weight 1
-    r.count = 1;
-    r.index[0] = 0;
-    r.weight[0] = T(1);
-    return r;
-  }
-  T c;
-  if (g.align_corners)
-    c = (u + T(0.5)) * T(s - 1);
-  else
-    c = u * T(s) + g.offset[axis] + T(s / 2) - (s % 2 == 0 ? T(0.5) : T(0));
+  const T c = align_corners ? (u + T(0.5)) * T(s - 1) : u * T(s) + offset + T(s / 2) - (s % 2 == 0 ? T(0.5) : T(0));
 
-  switch (g.interpolation) {
+  switch (I) {
     case Interpolation::NearestNeighbor: {
       int i = static_cast<int>(std::round(c));  // half away from zero
       i = i < 0 ? 0 : (i > s - 1 ? s - 1 : i);
@@ -210,6 +202,23 @@ DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
       r.weight[1] = (i0 + 1 >= 0 && i0 + 1 <= s - 1) ? a : T(0);
       return r;
     }
+  }
+}
+
+template <typename T>
+DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
+  if (g.size[axis] == 1) {  // a size-1 axis (2D data) always maps to cell 0 with weight 1
+    AxisCorners<T> r;
+    r.count = 1;
+    r.index[0] = 0;
+    r.weight[0] = T(1);
+    return r;
+  }
+  switch (g.interpolation) {
+    case Interpolation::NearestNeighbor: return axis_corners_of<Interpolation::NearestNeighbor>(g.size[axis], g.align_corners, g.offset[axis], u);
+    case Interpolation::Linear: return axis_corners_of<Interpolation::Linear>(g.size[axis], g.align_corners, g.offset[axis], u);
+    case Interpolation::LinearBorder:
+    default: return axis_corners_of<Interpolation::LinearBorder>(g.size[axis], g.align_corners, g.offset[axis], u);
   }
 }
 

@@ -12,8 +12,8 @@ using namespace dmcf::test;
 
 namespace {
 
-void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks) {
-  const int64_t cin = 3, cout = 4;
+void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks,
+                int64_t cin = 3, int64_t cout = 4) {
   const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, radius, false, true);
   INFO(out_pos.size(0) << " outputs from " << inp_pos.size(0) << " inputs, " << nb.index.numel() << " edges");
   REQUIRE(nb.index.numel() > 0);
@@ -48,8 +48,11 @@ void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double rad
 TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions match the naive reference", "[ops]") {
   at::manual_seed(61);
   const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
-  check_pair(fine2, coarse2, 0.3, {1, 8, 8});  // many rows, few sources: transform-first forward
-  check_pair(coarse2, fine2, 0.3, {1, 8, 8});  // few rows, many sources: dense forward, transform-first gradient
+  // Many rows, few sources, wide filters: transform-first forward (narrow ones: the im2col).
+  check_pair(fine2, coarse2, 0.3, {1, 8, 8}, 16, 16);
+  check_pair(fine2, coarse2, 0.3, {1, 8, 8});
+  // Few rows, many sources: dense forward; transform-first feature gradient, by-source filter gradient.
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
