@@ -4,7 +4,6 @@
 // The scene, per fluid particle count N: a block of fluid on the lattice at the model's particle spacing
 // radius() / 2, resting in the lower corner of a square (cubic) tank, under gravity. The model reads the tank's
 // surface samples as its boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
-#include <ATen/Parallel.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -18,6 +17,7 @@
 #include "cli/commands.h"
 #include "config/config.h"
 #include "models/model_file.h"
+#include "runtime/compute.h"
 #include "sph/solver.h"
 
 namespace dmcf::cli {
@@ -113,7 +113,7 @@ int cmd_bench(const Args& args) {
   if (const auto code = p.parse(args)) return *code;
   if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};
-  at::set_num_threads(static_cast<int>(threads));
+  configure_compute(static_cast<int>(threads));
   ModelPtr model;
   std::string name;
   if (!model_path.empty()) {

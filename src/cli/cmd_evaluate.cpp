@@ -1,15 +1,13 @@
 // `dmcf evaluate --model M [--model M2 ...] --data DIR [--split test] [--steps K] [--label NAME ...] --out OUT`.
-#include <ATen/Parallel.h>
 
-#include <algorithm>
 #include <cstdio>
 #include <string>
-#include <thread>
 
 #include "cli/commands.h"
 #include "cli/common_flags.h"
 #include "data/progress.h"
 #include "eval/evaluate.h"
+#include "runtime/compute.h"
 
 namespace dmcf::cli {
 
@@ -44,7 +42,7 @@ int cmd_evaluate(const Args& args) {
   if (!o.labels.empty() && o.labels.size() != o.models.size())
     return p.fail("--label: expected one per --model (" + std::to_string(o.models.size()) + "), got " +
                   std::to_string(o.labels.size()));
-  at::set_num_threads(f.threads ? f.threads : int(std::max(1u, std::thread::hardware_concurrency())));
+  configure_compute(f.threads);
   o.data = f.data;
   o.split = f.split;
   o.out = f.out;

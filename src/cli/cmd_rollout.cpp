@@ -1,15 +1,13 @@
 // `dmcf rollout --model M --data DIR [--split test] [--steps K] [--trajectories I,J] [--gravity g] --out OUT`.
-#include <ATen/Parallel.h>
 
-#include <algorithm>
 #include <cstdio>
 #include <string>
-#include <thread>
 
 #include "cli/commands.h"
 #include "cli/common_flags.h"
 #include "data/progress.h"
 #include "eval/rollout.h"
+#include "runtime/compute.h"
 
 namespace dmcf::cli {
 
@@ -27,7 +25,7 @@ int cmd_rollout(const Args& args) {
   p.value("--model", &model).required();
   add_common_flags(p, f);
   if (const auto code = p.parse(args)) return *code;
-  at::set_num_threads(f.threads ? f.threads : int(std::max(1u, std::thread::hardware_concurrency())));
+  configure_compute(f.threads);
 
   const eval::NamedModel m = eval::load_any_model(model);
   const auto scenes = eval::load_scenes(f.data, f.split, m.model->dim(), f.rollout.gravity);

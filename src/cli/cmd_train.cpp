@@ -1,14 +1,12 @@
 // `dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume] [--threads N]`.
-#include <ATen/Parallel.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <thread>
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/progress.h"
+#include "runtime/compute.h"
 #include "train/trainer.h"
 
 namespace dmcf::cli {
@@ -24,7 +22,7 @@ int cmd_train(const Args& args) {
   std::vector<std::string> overrides;
   train::RunOptions run;
   run.dist = train::dist_env_from_environment();
-  int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  int threads = 0;  // all cores
   // Ranks sharing a machine share its cores: there OMP_NUM_THREADS (launch.sh sets cores / ranks) is the default.
   if (const char* omp = std::getenv("OMP_NUM_THREADS"); run.dist.world_size > 1 && omp && std::atoi(omp) > 0)
     threads = std::atoi(omp);
@@ -40,7 +38,7 @@ int cmd_train(const Args& args) {
   const config::Config c = config::load_config(config, overrides);
   run.out = out.empty() ? "runs/" + std::filesystem::path(config).stem().string() : out;
   run.progress = data::Progress::stderr_is_terminal();
-  at::set_num_threads(threads);
+  configure_compute(threads);
   return train::train(c, run);
 }
 

@@ -3,7 +3,6 @@
 // size (15000), each with 1200 wall samples (scene::tank), median of repeated iterations after warm-up.
 //
 //   build/bin/bench_train [--threads N] [--iterations K]
-#include <ATen/Parallel.h>
 #include <torch/optim/adam.h>
 #include <torch/torch.h>
 
@@ -15,6 +14,7 @@
 #include "bench/median_ms.h"
 #include "config/config.h"
 #include "models/model_file.h"
+#include "runtime/compute.h"
 #include "scene/scene.h"
 #include "train/trainer.h"
 
@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  at::set_num_threads(threads);
+  dmcf::configure_compute(threads);
   std::printf("training, batch 2, window 5, %d threads\n\n| config | particles (fluid + walls) | ms/iteration | iterations/s |\n|---|---|---|---|\n", threads);
   bench("wbc_sph.yaml", 2304, iterations);
   bench("wbc_sph.yaml", 15000, iterations);
