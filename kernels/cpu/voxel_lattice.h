@@ -10,6 +10,33 @@
 
 namespace dmcf::cpu {
 
+// Sorts keys (z-major) and drops repeats. Most of the 8 keys per point repeat those of its neighbours:
+// when the keys' bounding box has at most a few cells per key, an occupancy mask over it read in order
+// does this in linear time (a sort of the 24-byte keys took ~7 ms for 15k points); scattered keys (a
+// particle thrown far away) are sorted.
+inline void deduplicate_sorted(std::vector<std::array<int64_t, 3>>& keys) {
+  if (keys.empty()) return;
+  std::array<int64_t, 3> lo = keys[0], hi = keys[0];
+  for (const auto& k : keys)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], k[a]), hi[a] = std::max(hi[a], k[a]);
+  double cells = 1;  // in double: a scattered cloud's box overflows int64
+  for (int a = 0; a < 3; ++a) cells *= double(hi[a] - lo[a] + 1);
+  if (cells > 8.0 * double(keys.size()) + 4096) {
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    return;
+  }
+  const int64_t ny = hi[1] - lo[1] + 1, nx = hi[2] - lo[2] + 1;
+  std::vector<uint8_t> used(static_cast<size_t>(cells), 0);
+  for (const auto& k : keys) used[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nx + (k[2] - lo[2])] = 1;
+  keys.clear();
+  for (size_t c = 0; c < used.size(); ++c)
+    if (used[c]) {
+      const int64_t i = static_cast<int64_t>(c);
+      keys.push_back({lo[0] + i / (ny * nx), lo[1] + i / nx % ny, lo[2] + i % nx});
+    }
+}
+
 // voxel[a] = voxel_size[a] * stride; an axis with voxel 0 is not gridded (its coordinate is the centre).
 template <typename T>
 std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double voxel[3]) {
@@ -38,8 +65,7 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
       }
     }
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  deduplicate_sorted(keys);
   std::vector<T> out(keys.size() * 3);
   for (size_t p = 0; p < keys.size(); ++p)
     for (int a = 0; a < 3; ++a)

@@ -205,6 +205,9 @@ TEST_CASE("query_points match the naive voxel lattice - 3D", "[ops]") {
   check_query_points(pos.to(at::kDouble), {0.025, 0.025, 0.025}, 4);
   // a single point: its two hysteresis cells (or one) plus corners
   check_query_points(pos.slice(0, 0, 1), {0.05, 0.05, 0.05}, 2);
+  // a particle thrown far away: the lattice's bounding box is too sparse for the occupancy mask
+  const at::Tensor far = at::cat({pos, at::tensor(std::vector<float>{20.0f, -15.0f, 12.0f}).view({1, 3})});
+  check_query_points(far, {0.05, 0.05, 0.05}, 2);
 }
 
 TEST_CASE("query_points - an axis with voxel size 0 is not gridded", "[ops]") {
