@@ -9,7 +9,7 @@ packages=(
   nlohmann-json3-dev libmsgpack-cxx-dev libzstd-dev zlib1g-dev
   clang libclang-rt-14-dev
   python3-torch python3-numpy libgloo-dev
-  libcairo2-dev libgif-dev fonts-dejavu-core
+  libcairo2-dev libgif-dev fonts-dejavu-core libavcodec-dev libavformat-dev libswscale-dev
 )
 
 missing=()

@@ -12,15 +12,15 @@ namespace dmcf::cli {
 namespace {
 
 const char* const kUsage =
-    "usage: dmcf render --rollout R.h5 [--trajectory I] [--out FILE.gif|FILE.png] [--size WxH] [--fps F]\n"
+    "usage: dmcf render --rollout R.h5 [--trajectory I] [--out FILE.gif|.mp4|.png] [--size WxH] [--fps F]\n"
     "                   [--every K] [--max-frames M] [--frame T] [--speed-max V] [--radius R]\n"
     "  --rollout R.h5    a rollout file of `dmcf rollout`\n"
     "  --trajectory I    which trajectory (group %05d), default 0\n"
-    "  --out FILE        .gif: looping animation; .png: one frame; default R.gif beside R.h5\n"
+    "  --out FILE        .gif: looping animation; .mp4: H.264 video; .png: one frame; default R.gif beside R.h5\n"
     "  --size WxH        image size in pixels, default 640x320 (panels side by side + colour bar)\n"
-    "  --fps F           GIF frame rate, default real time (1 / (dt * stride)); clamped to 1..50\n"
-    "  --every K         draw every K-th frame (GIF), default 1\n"
-    "  --max-frames M    at most M frames (GIF; the stride grows), default 200\n"
+    "  --fps F           animation frame rate, default real time (1 / (dt * stride)); clamped to 1..50\n"
+    "  --every K         draw every K-th frame (animations), default 1\n"
+    "  --max-frames M    at most M frames (animations; the stride grows), default 200\n"
     "  --frame T         the frame of a PNG (only with .png), default the last\n"
     "  --speed-max V     top of the speed colour scale, default the largest fluid speed of the ground truth\n"
     "  --radius R        particle radius in world units, default half the median particle spacing\n"

@@ -1,14 +1,18 @@
-# Rendering: rollout animations (GIF) and frames (PNG), metric plots. Cairo draws, giflib encodes. No torch.
+# Rendering: rollout animations (GIF, MP4) and frames (PNG), metric plots. Cairo draws, giflib and libavcodec
+# encode. No torch.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 find_package(GIF 5 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_library(dmcf_render STATIC
+  animation_writer.cpp
   canvas.cpp
   colours.cpp
   gif_writer.cpp
   metric_plots.cpp
+  mp4_writer.cpp
   output_file.cpp
   render_rollout.cpp
   rollout_file.cpp
@@ -18,4 +22,4 @@ target_include_directories(dmcf_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # Cairo is public: the tests read rendered PNGs back with it.
 target_link_libraries(dmcf_render
   PUBLIC PkgConfig::CAIRO
-  PRIVATE dmcf_data dmcf_warnings GIF::GIF ${HDF5_C_LIBRARIES})
+  PRIVATE dmcf_data dmcf_warnings GIF::GIF PkgConfig::LIBAV ${HDF5_C_LIBRARIES})

@@ -7,27 +7,28 @@
 #include <string>
 #include <vector>
 
+#include "render/animation_writer.h"
+
 struct GifFileType;
 
 namespace dmcf::render {
 
-class GifWriter {
+class GifWriter : public AnimationWriter {
  public:
-  // Opens `path` (the temp file of an OutputFile) and writes the header, palette and the NETSCAPE2.0 loop.
-  GifWriter(const std::string& path, int width, int height);
-  ~GifWriter();
+  // Opens `path` and writes the header, palette and the NETSCAPE2.0 loop; frames last delay_cs / 100 s.
+  GifWriter(const std::string& path, int width, int height, int delay_cs);
+  ~GifWriter() override;
   GifWriter(const GifWriter&) = delete;
   GifWriter& operator=(const GifWriter&) = delete;
 
-  // One frame from cairo RGB24 pixels (0x00RRGGBB per uint32, `stride` bytes per row); delay in 1/100 s.
-  void add_frame(const unsigned char* pixels, int stride, int delay_cs);
-  void close();
+  void add_frame(const unsigned char* pixels, int stride) override;
+  void close() override;
 
  private:
   std::uint8_t index_of(std::uint32_t rgb);
   GifFileType* gif_ = nullptr;
   std::string path_;
-  int width_, height_;
+  int width_, height_, delay_cs_;
   std::vector<std::uint8_t> palette_;  // 256 x RGB
   std::vector<std::int16_t> lut_;      // 2^18 entries, -1 = not computed yet
   std::vector<std::uint8_t> line_;

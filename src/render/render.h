@@ -1,5 +1,5 @@
 // Pictures of rollouts and metrics: `dmcf render` draws a rollout.h5 trajectory (prediction beside ground
-// truth, particles coloured by speed) as an animated GIF or one PNG frame; the evaluation draws its metric
+// truth, particles coloured by speed) as an animated GIF or MP4 or one PNG frame; the evaluation draws its metric
 // curves with write_metric_plots. Both write atomically (a temp file renamed into place). No torch here.
 #pragma once
 
@@ -15,11 +15,11 @@ namespace dmcf::render {
 struct RenderOptions {
   std::string rollout_path;    // rollout.h5 as `dmcf rollout` writes it
   std::size_t trajectory = 0;  // group "%05d"
-  std::string out_path;        // *.gif (animation, loops) or *.png (one frame)
+  std::string out_path;        // *.gif (animation, loops), *.mp4 (H.264 video) or *.png (one frame)
   int width = 640, height = 320;
-  double fps = 0;        // GIF frame rate; 0 = real time (1 / (dt * stride)), clamped to [1, 50]
+  double fps = 0;        // animation frame rate; 0 = real time (1 / (dt * stride)), clamped to [1, 50]
   int every = 1;         // draw every K-th frame
-  int max_frames = 200;  // GIF cap: the stride grows so that at most this many frames are drawn
+  int max_frames = 200;  // animation cap: the stride grows so that at most this many frames are drawn
   long frame = -1;       // PNG: the frame to draw; -1 = the last
   double speed_max = 0;  // top of the colour scale; 0 = the largest fluid speed (see render_rollout)
   double radius = 0;     // particle radius in world units; 0 = half the median nearest-neighbour spacing
@@ -55,7 +55,7 @@ struct RenderResult {
 // Throws std::runtime_error naming the file/option, what was expected and what was found; leaves no output.
 RenderResult render_rollout(const RenderOptions& options);
 
-// The frames a GIF shows for T frames: 0, s, 2s, ... and the last, s = max(every, ceil((T-1)/(max_frames-1))),
+// The frames an animation shows for T frames: 0, s, 2s, ... and the last, s = max(every, ceil((T-1)/(max_frames-1))),
 // so at most max_frames (>= 1; 1 gives the last frame only).
 std::vector<std::size_t> select_frames(std::size_t frames, int every, int max_frames);
 

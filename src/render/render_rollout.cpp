@@ -10,7 +10,7 @@
 
 #include "data/progress.h"
 #include "render/canvas.h"
-#include "render/gif_writer.h"
+#include "render/animation_writer.h"
 #include "render/output_file.h"
 #include "render/render.h"
 #include "render/rollout_file.h"
@@ -281,13 +281,16 @@ void draw_frame(cairo_t* cr, const Scene& sc, int width, int height, std::size_t
 
 void check_options(const RenderOptions& o) {
   const std::string ext = extension_of(o.out_path);
-  if (ext != ".gif" && ext != ".png")
-    throw std::runtime_error("output '" + o.out_path + "': expected a .gif or .png file name, found extension '" +
+  if (ext != ".gif" && ext != ".mp4" && ext != ".png")
+    throw std::runtime_error("output '" + o.out_path + "': expected a .gif, .mp4 or .png file name, found extension '" +
                              ext + "'");
   if (o.width < 64 || o.height < 48 || o.width > 8192 || o.height > 8192)
     throw std::runtime_error("size: expected 64..8192 x 48..8192 pixels, found " + std::to_string(o.width) + "x" +
                              std::to_string(o.height));
-  if (ext == ".gif" && o.frame != -1)
+  if (ext == ".mp4" && (o.width % 2 || o.height % 2))
+    throw std::runtime_error("size: an MP4 needs an even width and height, found " + std::to_string(o.width) + "x" +
+                             std::to_string(o.height));
+  if (ext != ".png" && o.frame != -1)
     throw std::runtime_error("frame: one frame is drawn only into a .png, found output '" + o.out_path + "'");
   if (o.every < 1) throw std::runtime_error("every: expected >= 1, found " + std::to_string(o.every));
   if (o.max_frames < 1) throw std::runtime_error("max-frames: expected >= 1, found " + std::to_string(o.max_frames));
@@ -316,13 +319,14 @@ std::vector<std::size_t> select_frames(std::size_t frames, int every, int max_fr
 
 RenderResult render_rollout(const RenderOptions& o) {
   check_options(o);
-  const bool gif = extension_of(o.out_path) == ".gif";
+  const std::string format = extension_of(o.out_path);
+  const bool animation = format != ".png";
   const RolloutFile file(o.rollout_path, o.trajectory);
   const std::size_t T = file.frames();
   const int dim = file.dim();
 
   RenderResult result;
-  if (gif) {
+  if (animation) {
     result.frames = select_frames(T, o.every, o.max_frames);
   } else {
     if (o.frame >= long(T) || o.frame < -1)
@@ -369,14 +373,12 @@ RenderResult render_rollout(const RenderOptions& o) {
   const Scene scene{file, result.layout, style, result.speed_max, result.radius_px};
   Canvas canvas(o.width, o.height);
   OutputFile out(o.out_path);
-  std::unique_ptr<GifWriter> writer;
-  int delay_cs = 0;
-  if (gif) {
-    writer = std::make_unique<GifWriter>(out.temp_path(), o.width, o.height);
+  std::unique_ptr<AnimationWriter> writer;
+  if (animation) {
     const auto& f = result.frames;
     const double stride = f.size() > 1 ? double(f.back() - f.front()) / double(f.size() - 1) : 1.0;
     const double fps = std::clamp(o.fps > 0 ? o.fps : 1.0 / (file.dt() * stride), 1.0, 50.0);
-    delay_cs = int(std::lround(100 / fps));
+    writer = open_animation(format, out.temp_path(), o.width, o.height, fps);
   }
   std::vector<FrameCache> caches;
   for (Source s : sources) caches.emplace_back(file, s);
@@ -395,7 +397,7 @@ RenderResult render_rollout(const RenderOptions& o) {
     if (writer) {
       cairo_surface_flush(canvas.surface.get());
       writer->add_frame(cairo_image_surface_get_data(canvas.surface.get()),
-                        cairo_image_surface_get_stride(canvas.surface.get()), delay_cs);
+                        cairo_image_surface_get_stride(canvas.surface.get()));
     }
     progress.update("render", k + 1, result.frames.size());
   }

@@ -1,5 +1,5 @@
 // ms per rendered frame: a synthetic sloshing block of N particles in a walled box (prediction and a slightly
-// different ground truth), rendered as a GIF and as one PNG frame.
+// different ground truth), rendered as a GIF, an MP4 and one PNG frame.
 //   bench_render [--particles N] [--frames T] [--size WxH] [--dim 2|3] [--keep DIR]
 #include <unistd.h>
 
@@ -82,15 +82,20 @@ int main(int argc, char** argv) {
   const Timer gif;
   const auto r = dmcf::render::render_rollout(o);
   const double gif_wall = gif.wall_s(), gif_cpu = gif.cpu_s();
+  o.out_path = (dir / "rollout.mp4").string();
+  const Timer mp4;
+  dmcf::render::render_rollout(o);
+  const double mp4_wall = mp4.wall_s(), mp4_cpu = mp4.cpu_s();
   o.out_path = (dir / "rollout.png").string();
   const Timer png;
   dmcf::render::render_rollout(o);
   const double png_wall = png.wall_s(), png_cpu = png.cpu_s();
   const double k = 1e3 / double(r.frames.size());
   std::printf("N=%zu dim=%d %dx%d: GIF of %zu frames (%.1f MB): %.1f ms/frame wall, %.1f ms/frame CPU; "
-              "PNG of one frame: %.1f ms wall, %.1f ms CPU\n",
+              "MP4 (%.2f MB): %.1f ms/frame wall, %.1f ms/frame CPU; PNG of one frame: %.1f ms wall, %.1f ms CPU\n",
               n, dim, width, height, r.frames.size(), double(fs::file_size(dir / "rollout.gif")) / 1e6, k * gif_wall,
-              k * gif_cpu, 1e3 * png_wall, 1e3 * png_cpu);
+              k * gif_cpu, double(fs::file_size(dir / "rollout.mp4")) / 1e6, k * mp4_wall, k * mp4_cpu,
+              1e3 * png_wall, 1e3 * png_cpu);
   if (keep.empty()) fs::remove_all(dir);
   return 0;
 }

@@ -1,9 +1,15 @@
-// Rendering: pixels of a hand-made rollout against the colour map, the GIF block structure, metric plots and
-// the errors (with no output left behind).
+// Rendering: pixels of a hand-made rollout against the colour map, the GIF block structure, the MP4 decoded
+// back with libavcodec, metric plots and the errors (with no output left behind).
 #include <cairo.h>
 #include <fontconfig/fontconfig.h>
 #include <gif_lib.h>
 #include <unistd.h>
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libswscale/swscale.h>
+}
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -166,6 +172,68 @@ std::string error_of(F&& f) {
 }
 
 }  // namespace
+
+// Every frame of a video file decoded with libavformat/libavcodec, as 0x00RRGGBB pixels.
+struct Video {
+  int width = 0, height = 0;
+  std::string codec;
+  std::vector<std::vector<std::uint32_t>> frames;
+};
+
+Video decode_video(const std::string& path) {
+  Video v;
+  AVFormatContext* fmt = nullptr;
+  REQUIRE(avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) == 0);
+  REQUIRE(avformat_find_stream_info(fmt, nullptr) >= 0);
+  const AVCodec* codec = nullptr;
+  const int stream = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+  REQUIRE(stream >= 0);
+  AVCodecContext* ctx = avcodec_alloc_context3(codec);
+  REQUIRE(avcodec_parameters_to_context(ctx, fmt->streams[stream]->codecpar) >= 0);
+  REQUIRE(avcodec_open2(ctx, codec, nullptr) == 0);
+  v.codec = codec->name;
+  AVPacket* pkt = av_packet_alloc();
+  AVFrame* frame = av_frame_alloc();
+  SwsContext* sws = nullptr;
+  auto drain = [&] {
+    while (avcodec_receive_frame(ctx, frame) == 0) {
+      v.width = frame->width, v.height = frame->height;
+      sws = sws_getCachedContext(sws, frame->width, frame->height, AVPixelFormat(frame->format), frame->width,
+                                 frame->height, AV_PIX_FMT_BGR0, SWS_BICUBIC, nullptr, nullptr, nullptr);
+      std::vector<std::uint32_t> px(std::size_t(frame->width) * std::size_t(frame->height));
+      uint8_t* dst[1] = {reinterpret_cast<uint8_t*>(px.data())};
+      const int dst_stride[1] = {4 * frame->width};
+      sws_scale(sws, frame->data, frame->linesize, 0, frame->height, dst, dst_stride);
+      v.frames.push_back(std::move(px));
+    }
+  };
+  while (av_read_frame(fmt, pkt) >= 0) {
+    if (pkt->stream_index == stream) REQUIRE(avcodec_send_packet(ctx, pkt) == 0);
+    av_packet_unref(pkt);
+    drain();
+  }
+  avcodec_send_packet(ctx, nullptr);
+  drain();
+  sws_freeContext(sws);
+  av_frame_free(&frame);
+  av_packet_free(&pkt);
+  avcodec_free_context(&ctx);
+  avformat_close_input(&fmt);
+  return v;
+}
+
+// Mean pixel row of the saturated (speed-coloured) pixels inside a rectangle: where the fluid is drawn.
+double coloured_row(const std::vector<std::uint32_t>& px, int width, const std::array<double, 4>& rect) {
+  double sum = 0, count = 0;
+  for (int y = int(rect[1]); y < int(rect[3]); ++y)
+    for (int x = int(rect[0]); x < int(rect[2]); ++x) {
+      const std::uint32_t c = px[std::size_t(y * width + x)];
+      const int r = c >> 16 & 255, g = c >> 8 & 255, b = c & 255;
+      if (std::max({r, g, b}) - std::min({r, g, b}) > 60) sum += y, ++count;
+    }
+  REQUIRE(count > 0);
+  return sum / count;
+}
 
 TEST_CASE("select_frames: stride, cap and the last frame", "[eval]") {
   using V = std::vector<std::size_t>;
@@ -342,6 +410,42 @@ TEST_CASE("an animated GIF of a falling block: GIF89a, looping, one image per dr
   CHECK(dir.entries() == 2);
 }
 
+TEST_CASE("an MP4 of a falling block: H.264, one video frame per drawn frame, the same pictures as PNGs", "[eval]") {
+  TempDir dir("mp4");
+  const double dt = 0.02;
+  write_rollout(dir / "r.h5", dt, 2, {falling_block(13, dt)});
+  RenderOptions o;
+  o.rollout_path = dir / "r.h5";
+  o.out_path = dir / "r.mp4";
+  o.every = 2;
+  const RenderResult r = render_rollout(o);
+  REQUIRE(r.frames == std::vector<std::size_t>{0, 2, 4, 6, 8, 10, 12});
+  CHECK(dir.entries() == 2);
+
+  const Video v = decode_video(o.out_path);
+  CHECK(v.codec == "h264");
+  CHECK(v.width == 640);
+  CHECK(v.height == 320);
+  REQUIRE(v.frames.size() == 7);
+  // Video frame k shows rollout frame 2k: the block sits where the PNG of that frame draws it (lossy
+  // compression moves the centroid by well under a pixel), in both panels, and it falls between frames.
+  for (const std::size_t k : {std::size_t(0), std::size_t(3), std::size_t(6)}) {
+    RenderOptions png = o;
+    png.out_path = dir / "f.png";
+    png.every = 1;
+    png.frame = long(r.frames[k]);
+    render_rollout(png);
+    const Image img(png.out_path);
+    for (int panel = 0; panel < 2; ++panel) {
+      const auto& rect = r.layout.plot[std::size_t(panel)];
+      INFO("video frame " << k << ", panel " << panel);
+      CHECK(coloured_row(v.frames[k], v.width, rect) == Approx(coloured_row(img.px, img.width, rect)).margin(0.5));
+    }
+  }
+  const auto& rect = r.layout.plot[0];
+  CHECK(coloured_row(v.frames[6], v.width, rect) > coloured_row(v.frames[0], v.width, rect) + 20);
+}
+
 TEST_CASE("write_metric_plots: a grid of the expected size", "[eval]") {
   TempDir dir("plots");
   std::vector<MetricPlot> plots;
@@ -399,7 +503,9 @@ TEST_CASE("bad inputs name what is wrong and leave no output", "[eval]") {
   const std::string missing = render("nopos.h5", "a.gif", none);
   CHECK_THAT(missing, Catch::Contains("'position'") && Catch::Contains("missing") && Catch::Contains("00000"));
   CHECK_THAT(render("short.h5", "a.gif", none), Catch::Contains("ground_truth") && Catch::Contains("[2, 3, 2]"));
-  CHECK_THAT(render("r.h5", "a.mp4", none), Catch::Contains(".mp4") && Catch::Contains(".gif"));
+  CHECK_THAT(render("r.h5", "a.avi", none), Catch::Contains(".avi") && Catch::Contains(".mp4"));
+  CHECK_THAT(render("r.h5", "a.mp4", [](RenderOptions& o) { o.width = 201; }),
+             Catch::Contains("even") && Catch::Contains("201x320"));
   CHECK_THAT(render("r.h5", "a.gif", [](RenderOptions& o) { o.trajectory = 5; }),
              Catch::Contains("trajectory 5") && Catch::Contains("1 trajectories"));
   CHECK_THAT(render("absent.h5", "a.gif", none), Catch::Contains("absent.h5") && Catch::Contains("no such file"));

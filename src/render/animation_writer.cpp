@@ -1,0 +1,18 @@
+#include "render/animation_writer.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "render/gif_writer.h"
+#include "render/mp4_writer.h"
+
+namespace dmcf::render {
+
+std::unique_ptr<AnimationWriter> open_animation(const std::string& format, const std::string& path, int width,
+                                                int height, double fps) {
+  if (format == ".mp4") return std::make_unique<Mp4Writer>(path, width, height, fps);
+  if (format == ".gif") return std::make_unique<GifWriter>(path, width, height, int(std::lround(100 / fps)));
+  throw std::invalid_argument("animation format: expected .gif or .mp4, found '" + format + "'");
+}
+
+}  // namespace dmcf::render
