@@ -55,21 +55,22 @@ void check_floating(const char* op, const char* arg, const at::Tensor& t) {
 
 // An importance vector: empty (all ones) or one value per element.
 void check_importance(const char* op, const char* arg, const at::Tensor& t, int64_t n, const at::Tensor& ref,
-                      const char* meaning) {
+                      const char* meaning, const char* ref_name = "filters") {
   require_defined(op, arg, t);
   if (!(t.dim() == 1 && (t.size(0) == 0 || t.size(0) == n)))
     fail(op, arg, "shape [0] or [" + std::to_string(n) + "] (" + meaning + ")", shape_of(t));
-  check_like(op, arg, t, ref, "filters");
+  check_like(op, arg, t, ref, ref_name);
 }
 
-void check_extents(const char* op, const at::Tensor& extents, int64_t num_out, const at::Tensor& ref) {
+void check_extents(const char* op, const at::Tensor& extents, int64_t num_out, const at::Tensor& ref,
+                   const char* ref_name) {
   require_defined(op, "extents", extents);
   const bool ok = extents.dim() == 2 && (extents.size(0) == 1 || extents.size(0) == num_out) &&
                   (extents.size(1) == 1 || extents.size(1) == 3);
   if (!ok)
     fail(op, "extents", "shape [1 or " + std::to_string(num_out) + ", 1 or 3] (per output point and/or per axis)",
          shape_of(extents));
-  check_like(op, "extents", extents, ref, "filters");
+  check_like(op, "extents", extents, ref, ref_name);
 }
 
 // CSR neighbour lists of num_rows rows into num_sources points.
@@ -90,7 +91,8 @@ bool device_neighbors_ok(const at::Tensor& index, const at::Tensor& splits, int6
 }
 
 int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
-                        const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref) {
+                        const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref,
+                        const char* ref_name = "filters") {
   require_defined(op, "neighbors_index", index);
   require_defined(op, "neighbors_row_splits", splits);
   if (index.dim() != 1) fail(op, "neighbors_index", "a 1-D tensor [E]", shape_of(index));
@@ -106,7 +108,7 @@ int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tenso
   // On a device, one transfer of a summary instead of the splits and two scalars (each a host synchronisation);
   // only a failing check falls through to the host copy below, which names the first bad entry.
   if (!splits.is_cpu() && device_neighbors_ok(index, splits, num_rows, num_sources)) {
-    check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge");
+    check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge", ref_name);
     return num_edges;
   }
   const at::Tensor s = splits.cpu();
@@ -128,14 +130,35 @@ int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tenso
       fail(op, "neighbors_index", "values in [0, " + std::to_string(num_sources) + ") (number of input points)",
            "values in [" + std::to_string(mn) + ", " + std::to_string(mx) + "]");
   }
-  check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge");
+  check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge", ref_name);
   return num_edges;
 }
 
 void check_positions(const char* op, const char* arg, const at::Tensor& t, int64_t n, const at::Tensor& ref,
-                     const char* meaning) {
+                     const char* meaning, const char* ref_name = "filters") {
   check_shape(op, arg, t, {n, 3}, meaning);
-  check_like(op, arg, t, ref, "filters");
+  check_like(op, arg, t, ref, ref_name);
+}
+
+// What fixes a convolution's corners: positions, extents, offset, importances and lists (ref: the tensor
+// whose dtype and device they share).
+ConvSizes check_corner_inputs(const char* op, const at::Tensor& ref, const char* ref_name,
+                              const at::Tensor& out_positions, const at::Tensor& extents, const at::Tensor& offset,
+                              const at::Tensor& inp_positions, const at::Tensor& inp_importance,
+                              const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
+                              const at::Tensor& neighbors_row_splits) {
+  ConvSizes s{};
+  check_positions(op, "out_positions", out_positions, -1, ref, "output points x 3", ref_name);
+  check_positions(op, "inp_positions", inp_positions, -1, ref, "input points x 3", ref_name);
+  s.num_out = out_positions.size(0);
+  s.num_inp = inp_positions.size(0);
+  check_extents(op, extents, s.num_out, ref, ref_name);
+  check_shape(op, "offset", offset, {3}, "a shift per axis");
+  check_like(op, "offset", offset, ref, ref_name);
+  check_importance(op, "inp_importance", inp_importance, s.num_inp, ref, "one value per input point", ref_name);
+  s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
+                                ref, ref_name);
+  return s;
 }
 
 void check_filters(const char* op, const at::Tensor& filters) {
@@ -173,23 +196,47 @@ ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tenso
                       const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
                       const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output) {
   check_filters(op, filters);
-  ConvSizes s{};
+  ConvSizes s = check_corner_inputs(op, filters, "filters", out_positions, extents, offset, inp_positions,
+                                    inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
   s.cin = filters.size(3);
   s.cout = filters.size(4);
-  check_positions(op, "out_positions", out_positions, -1, filters, "output points x 3");
-  check_positions(op, "inp_positions", inp_positions, -1, filters, "input points x 3");
-  s.num_out = out_positions.size(0);
-  s.num_inp = inp_positions.size(0);
   check_shape(op, "inp_features", inp_features, {s.num_inp, s.cin}, "input points x Cin of filters");
   check_like(op, "inp_features", inp_features, filters, "filters");
-  check_extents(op, extents, s.num_out, filters);
-  check_shape(op, "offset", offset, {3}, "a shift per axis");
-  check_like(op, "offset", offset, filters, "filters");
-  check_importance(op, "inp_importance", inp_importance, s.num_inp, filters, "one value per input point");
-  s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
-                                filters);
   check_grad(op, grad_output, s.num_out, s.cout, filters);
   return s;
+}
+
+int64_t check_conv_corners(const char* op, c10::ArrayRef<int64_t> kernel_size, const at::Tensor& out_positions,
+                           const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                           const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                           const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits) {
+  bool ok = kernel_size.size() == 3;
+  for (const int64_t k : kernel_size) ok = ok && k >= 1;
+  if (!ok) {
+    std::ostringstream got;
+    got << kernel_size;
+    fail(op, "kernel_size", "3 sizes >= 1 [D, H, W]", got.str());
+  }
+  check_floating(op, "out_positions", out_positions);
+  return check_corner_inputs(op, out_positions, "out_positions", out_positions, extents, offset, inp_positions,
+                             inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits)
+      .num_edges;
+}
+
+void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
+                         const c10::optional<at::Tensor>& weights, const at::Tensor& filters, int64_t num_edges,
+                         int per_edge) {
+  if (cells.has_value() != weights.has_value())
+    fail(op, cells ? "corner_weights" : "corner_cells", "a tensor (corner_cells and corner_weights come together)",
+         "None");
+  if (!cells) return;
+  const std::string meaning = "edges x " + std::to_string(per_edge) + " corners";
+  check_shape(op, "corner_cells", *cells, {num_edges, per_edge}, meaning.c_str());
+  if (cells->scalar_type() != at::kInt) fail(op, "corner_cells", "dtype int32", c10::toString(cells->scalar_type()));
+  if (cells->device() != filters.device())
+    fail(op, "corner_cells", "device " + filters.device().str() + " (as filters)", cells->device().str());
+  check_shape(op, "corner_weights", *weights, {num_edges, per_edge}, meaning.c_str());
+  check_like(op, "corner_weights", *weights, filters, "filters");
 }
 
 ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,
@@ -204,7 +251,7 @@ ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor
   s.num_out = s.num_inp = positions.size(0);
   check_shape(op, "features", features, {s.num_out, s.cin}, "points x Cin of filters");
   check_like(op, "features", features, filters, "filters");
-  check_extents(op, extents, s.num_out, filters);
+  check_extents(op, extents, s.num_out, filters, "filters");
   s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
                                 filters);
   check_grad(op, grad_output, s.num_out, s.cout, filters);

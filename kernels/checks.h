@@ -26,6 +26,19 @@ ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tenso
                       const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
                       const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output = {});
 
+// dmcf::conv_corners: kernel_size [D, H, W] >= 1 and the positions, extents, offset, importances and lists
+// as dmcf::cconv checks them, sharing out_positions' floating dtype and device. Returns the number of edges.
+int64_t check_conv_corners(const char* op, c10::ArrayRef<int64_t> kernel_size, const at::Tensor& out_positions,
+                           const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                           const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                           const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits);
+
+// Corners given to cconv or its backward: both or neither; cells int32 and weights of the filters' dtype, both
+// [num_edges, per_edge] on the filters' device.
+void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
+                         const c10::optional<at::Tensor>& weights, const at::Tensor& filters, int64_t num_edges,
+                         int per_edge);
+
 // dmcf::ascc and its backward.
 ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,
                      const at::Tensor& extents, const at::Tensor& features, const at::Tensor& neighbors_index,

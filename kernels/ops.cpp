@@ -10,12 +10,21 @@ TORCH_LIBRARY(dmcf, m) {
       "cconv(Tensor filters, Tensor out_positions, Tensor extents, Tensor offset, Tensor inp_positions, "
       "Tensor inp_features, Tensor inp_importance, Tensor neighbors_index, Tensor neighbors_importance, "
       "Tensor neighbors_row_splits, bool align_corners=False, str coordinate_mapping=\"ball_to_cube_radial\", "
-      "bool normalize=False, str interpolation=\"linear\") -> Tensor");
+      "bool normalize=False, str interpolation=\"linear\", Tensor? corner_cells=None, "
+      "Tensor? corner_weights=None) -> Tensor");
   m.def(
       "cconv_backward(Tensor grad_output, Tensor filters, Tensor out_positions, Tensor extents, Tensor offset, "
       "Tensor inp_positions, Tensor inp_features, Tensor inp_importance, Tensor neighbors_index, "
       "Tensor neighbors_importance, Tensor neighbors_row_splits, bool align_corners, str coordinate_mapping, "
-      "bool normalize, str interpolation, bool need_features_grad, bool need_filters_grad) -> (Tensor, Tensor)");
+      "bool normalize, str interpolation, bool need_features_grad, bool need_filters_grad, "
+      "Tensor? corner_cells=None, Tensor? corner_weights=None) -> (Tensor, Tensor)");
+  // The interpolation corners cconv computes from everything but the filters and features; convolutions
+  // that share them (DMCF: every layer between the same two scales) pass them to cconv instead.
+  m.def(
+      "conv_corners(int[] kernel_size, Tensor out_positions, Tensor extents, Tensor offset, Tensor inp_positions, "
+      "Tensor inp_importance, Tensor neighbors_index, Tensor neighbors_importance, Tensor neighbors_row_splits, "
+      "bool align_corners=False, str coordinate_mapping=\"ball_to_cube_radial\", bool normalize=False, "
+      "str interpolation=\"linear\") -> (Tensor, Tensor)");
   m.def(
       "ascc(Tensor filters, Tensor positions, Tensor extents, Tensor features, Tensor neighbors_index, "
       "Tensor neighbors_importance, Tensor neighbors_row_splits, bool align_corners=True, "
@@ -38,20 +47,41 @@ template <typename Signature>
 c10::TypedOperatorHandle<Signature> op(const char* name) {
   return c10::Dispatcher::singleton().findSchemaOrThrow(name, "").typed<Signature>();
 }
+
+c10::optional<at::Tensor> optional(const at::Tensor& t) {
+  return t.defined() ? c10::optional<at::Tensor>(t) : c10::nullopt;
+}
 }  // namespace
 
 at::Tensor cconv(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
                  const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
                  const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
                  const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
-                 const std::string& coordinate_mapping, bool normalize, const std::string& interpolation) {
+                 const std::string& coordinate_mapping, bool normalize, const std::string& interpolation,
+                 const Corners& corners) {
   static auto handle = op<at::Tensor(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
                                      const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
                                      const at::Tensor&, const at::Tensor&, bool, c10::string_view, bool,
-                                     c10::string_view)>("dmcf::cconv");
+                                     c10::string_view, const c10::optional<at::Tensor>&,
+                                     const c10::optional<at::Tensor>&)>("dmcf::cconv");
   return handle.call(filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
                      neighbors_index, neighbors_importance, neighbors_row_splits, align_corners, coordinate_mapping,
-                     normalize, interpolation);
+                     normalize, interpolation, optional(corners.cells), optional(corners.weights));
+}
+
+Corners conv_corners(const std::vector<int64_t>& kernel_size, const at::Tensor& out_positions,
+                     const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                     const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
+                     const std::string& coordinate_mapping, bool normalize, const std::string& interpolation) {
+  static auto handle = op<std::tuple<at::Tensor, at::Tensor>(
+      c10::ArrayRef<int64_t>, const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
+      const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&, bool, c10::string_view, bool,
+      c10::string_view)>("dmcf::conv_corners");
+  auto [cells, weights] = handle.call(kernel_size, out_positions, extents, offset, inp_positions, inp_importance,
+                                      neighbors_index, neighbors_importance, neighbors_row_splits, align_corners,
+                                      coordinate_mapping, normalize, interpolation);
+  return {cells, weights};
 }
 
 at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
@@ -71,16 +101,18 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward(
     const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
     const std::string& coordinate_mapping, bool normalize, const std::string& interpolation, bool need_features_grad,
-    bool need_filters_grad) {
+    bool need_filters_grad, const Corners& corners) {
   static auto handle =
       op<std::tuple<at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
                                             const at::Tensor&, const at::Tensor&, const at::Tensor&, const at::Tensor&,
                                             const at::Tensor&, const at::Tensor&, const at::Tensor&, bool,
-                                            c10::string_view, bool, c10::string_view, bool, bool)>(
+                                            c10::string_view, bool, c10::string_view, bool, bool,
+                                            const c10::optional<at::Tensor>&, const c10::optional<at::Tensor>&)>(
           "dmcf::cconv_backward");
   return handle.call(grad_output, filters, out_positions, extents, offset, inp_positions, inp_features, inp_importance,
                      neighbors_index, neighbors_importance, neighbors_row_splits, align_corners, coordinate_mapping,
-                     normalize, interpolation, need_features_grad, need_filters_grad);
+                     normalize, interpolation, need_features_grad, need_filters_grad, optional(corners.cells),
+                     optional(corners.weights));
 }
 
 std::tuple<at::Tensor, at::Tensor> ascc_backward(

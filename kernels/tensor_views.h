@@ -19,6 +19,13 @@ impl::FilterGeometry<T> make_geometry(const at::Tensor& filters, bool align_corn
                                   align_corners, o.defined() ? o.data_ptr<T>() : nullptr);
 }
 
+// Interpolation corners per edge for filters [D, H, W, ...] (impl::FilterGeometry::num_corners).
+inline int corners_per_edge(const at::Tensor& filters, impl::Interpolation interpolation) {
+  return impl::filter_geometry<float>(filters.size(0), filters.size(1), filters.size(2), impl::Mapping::Identity,
+                                      interpolation, true, nullptr)
+      .num_corners();
+}
+
 template <typename T>
 impl::Extents<T> make_extents(const at::Tensor& contiguous_extents) {
   return {contiguous_extents.data_ptr<T>(), contiguous_extents.size(0) > 1, contiguous_extents.size(1) == 3};

@@ -1,4 +1,4 @@
-// CPU kernels of dmcf::cconv and dmcf::cconv_backward: validation, then the conv engine.
+// CPU kernels of dmcf::cconv, dmcf::cconv_backward and dmcf::conv_corners: validation, then the conv engine.
 #include <torch/library.h>
 
 #include "cpu/conv_common.h"
@@ -23,23 +23,36 @@ struct CConvInputs {
     return {out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(), nullptr};
   }
 
+  // The given corners (checked by check_given_corners) or, without them, computed here.
   template <typename T, typename Index>
-  EdgeCorners<T> corners(const FilterGeometry<T>& g, bool normalize) const {
+  EdgeCorners<T> corners(const FilterGeometry<T>& g, bool normalize, const c10::optional<at::Tensor>& cells,
+                         const c10::optional<at::Tensor>& weights) const {
+    if (cells)
+      return given_corners<T>(g.num_corners(), index.size(0), cells->data_ptr<int32_t>(), weights->data_ptr<T>());
     return compute_corners<T, Index>(g, out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(),
                                      out_positions.data_ptr<T>(), inp_positions.data_ptr<T>(), make_extents<T>(extents),
                                      data_or_null<T>(importance), data_or_null<T>(inp_importance), normalize);
   }
 };
 
+// Contiguous copies of given corners (or none).
+c10::optional<at::Tensor> contiguous(const c10::optional<at::Tensor>& t) {
+  return t ? c10::optional<at::Tensor>(t->contiguous()) : c10::nullopt;
+}
+
 at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
                      const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
                      const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
                      const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
-                     c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation) {
+                     c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation,
+                     const c10::optional<at::Tensor>& corner_cells, const c10::optional<at::Tensor>& corner_weights) {
   const ConvSizes s = check_cconv(kOp, filters, out_positions, extents, offset, inp_positions, inp_features,
                                   inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
   const auto mapping = parse_mapping(kOp, coordinate_mapping);
   const auto interp = parse_interpolation(kOp, interpolation);
+  check_given_corners(kOp, corner_cells, corner_weights, filters, s.num_edges,
+                      corners_per_edge(filters, interp));
+  const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
   at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
@@ -48,7 +61,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
-      const auto corners = in.corners<T, Index>(g, normalize);
+      const auto corners = in.corners<T, Index>(g, normalize, cells, weights);
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
       apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
@@ -64,13 +77,16 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
     const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
     c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation, bool need_features_grad,
-    bool need_filters_grad) {
+    bool need_filters_grad, const c10::optional<at::Tensor>& corner_cells,
+    const c10::optional<at::Tensor>& corner_weights) {
   const char* op = "dmcf::cconv_backward";
   const ConvSizes s = check_cconv(op, filters, out_positions, extents, offset, inp_positions, inp_features,
                                   inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
                                   grad_output);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
+  const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
   const at::Tensor grad = grad_output.contiguous();
@@ -84,7 +100,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       const auto list = in.list<Index>();
-      const auto corners = in.corners<T, Index>(g, normalize);
+      const auto corners = in.corners<T, Index>(g, normalize, cells, weights);
       const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout), cells = g.num_cells();
       // Many rows reading few sources (a coarse-to-fine convolution): group the filter gradient by source.
       const bool by_source = need_filters_grad && reads_few_sources(corners, list.rows, s.num_inp, cells);
@@ -112,10 +128,47 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
   return {grad_features, grad_filters};
 }
 
+std::tuple<at::Tensor, at::Tensor> conv_corners_cpu(c10::ArrayRef<int64_t> kernel_size, const at::Tensor& out_positions,
+                                                    const at::Tensor& extents, const at::Tensor& offset,
+                                                    const at::Tensor& inp_positions, const at::Tensor& inp_importance,
+                                                    const at::Tensor& neighbors_index,
+                                                    const at::Tensor& neighbors_importance,
+                                                    const at::Tensor& neighbors_row_splits, bool align_corners,
+                                                    c10::string_view coordinate_mapping, bool normalize,
+                                                    c10::string_view interpolation) {
+  const char* op = "dmcf::conv_corners";
+  const int64_t num_edges =
+      check_conv_corners(op, kernel_size, out_positions, extents, offset, inp_positions, inp_importance,
+                         neighbors_index, neighbors_importance, neighbors_row_splits);
+  const auto mapping = parse_mapping(op, coordinate_mapping);
+  const auto interp = parse_interpolation(op, interpolation);
+  // The engine reads the geometry off a filters tensor: an empty one of the kernel's size.
+  const at::Tensor shape = at::empty({kernel_size[0], kernel_size[1], kernel_size[2], 0, 0}, out_positions.options());
+  const int per_edge = corners_per_edge(shape, interp);
+  at::Tensor cells = at::empty({num_edges, per_edge}, out_positions.options().dtype(at::kInt));
+  at::Tensor weights = at::empty({num_edges, per_edge}, out_positions.options());
+  const CConvInputs in(shape, out_positions, extents, inp_positions, shape, inp_importance, neighbors_index,
+                       neighbors_importance, neighbors_row_splits);
+  AT_DISPATCH_FLOATING_TYPES(out_positions.scalar_type(), "dmcf::conv_corners", [&] {
+    using T = scalar_t;
+    const auto g = make_geometry<T>(shape, align_corners, mapping, interp, offset);
+    dispatch_index(neighbors_index, [&](auto tag) {
+      using Index = decltype(tag);
+      compute_corners_into<T, Index>(g, in.out_positions.size(0), in.splits.data_ptr<int64_t>(),
+                                     in.index.data_ptr<Index>(), in.out_positions.data_ptr<T>(),
+                                     in.inp_positions.data_ptr<T>(), make_extents<T>(in.extents),
+                                     data_or_null<T>(in.importance), data_or_null<T>(in.inp_importance), normalize,
+                                     cells.data_ptr<int32_t>(), weights.data_ptr<T>());
+    });
+  });
+  return {cells, weights};
+}
+
 }  // namespace
 }  // namespace dmcf::cpu
 
 TORCH_LIBRARY_IMPL(dmcf, CPU, m) {
   m.impl("cconv", dmcf::cpu::cconv_cpu);
   m.impl("cconv_backward", dmcf::cpu::cconv_backward_cpu);
+  m.impl("conv_corners", dmcf::cpu::conv_corners_cpu);
 }

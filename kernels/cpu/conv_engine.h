@@ -57,6 +57,7 @@ class ReusedArray {
   ~ReusedArray() { release(); }
   T& operator[](int64_t i) { return data_[i]; }
   const T& operator[](int64_t i) const { return data_[i]; }
+  T* data() { return data_.data(); }
   const T* data() const { return data_.data(); }
 
  private:
@@ -70,13 +71,16 @@ class ReusedArray {
   std::vector<T> data_;
 };
 
-// Interpolation corners of every edge, scales folded into the weights.
+// Interpolation corners of every edge, scales folded into the weights: computed (compute_corners, which owns
+// them) or given by the caller (dmcf::conv_corners' tensors).
 template <typename T>
 struct EdgeCorners {
   int per_edge = 0;
-  int64_t size = 0;             // E * per_edge
-  ReusedArray<int32_t> cell;    // [size]
-  ReusedArray<T> weight;        // [size]
+  int64_t size = 0;                // E * per_edge
+  const int32_t* cell = nullptr;  // [size]
+  const T* weight = nullptr;      // [size]
+  ReusedArray<int32_t> own_cell;
+  ReusedArray<T> own_weight;
 };
 
 namespace detail {
@@ -194,18 +198,15 @@ void store_corners(const impl::FilterGeometry<T>& g, int n, const T* x, const T*
 }  // namespace detail
 
 // Corners of every edge of rows with positions row_pos and edge sources src (relative position
-// src_pos[j] - row_pos[r]). Optional scales: edge_importance [E], src_importance [num sources], and
-// normalize (1 / sum of edge importances of the row, when that sum is non-zero).
+// src_pos[j] - row_pos[r]) into cell and weight ([E * num_corners] each). Optional scales: edge_importance [E],
+// src_importance [num sources], and normalize (1 / sum of edge importances of the row, when that sum is
+// non-zero).
 template <typename T, typename Index>
-EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, const int64_t* splits,
-                               const Index* src, const T* row_pos, const T* src_pos, const Extents<T>& extents,
-                               const T* edge_importance, const T* src_importance, bool normalize) {
-  EdgeCorners<T> c;
-  c.per_edge = geometry.num_corners();
+void compute_corners_into(const FilterGeometry<T>& geometry, int64_t rows, const int64_t* splits, const Index* src,
+                          const T* row_pos, const T* src_pos, const Extents<T>& extents, const T* edge_importance,
+                          const T* src_importance, bool normalize, int32_t* cell, T* weight) {
+  const int per_edge = geometry.num_corners();
   const int64_t num_edges = splits[rows];
-  c.size = num_edges * c.per_edge;
-  c.cell = ReusedArray<int32_t>(c.size);
-  c.weight = ReusedArray<T>(c.size);
   std::vector<T> row_scale;
   if (normalize) {
     row_scale.resize(rows);
@@ -245,10 +246,36 @@ EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, 
         scale[i] = s;
       }
       detail::map_chunk(geometry.mapping, static_cast<int>(n), x, y, z, ex, ey, ez);
-      detail::store_corners(geometry, static_cast<int>(n), x, y, z, scale, &c.cell[e0 * c.per_edge],
-                            &c.weight[e0 * c.per_edge]);
+      detail::store_corners(geometry, static_cast<int>(n), x, y, z, scale, cell + e0 * per_edge,
+                            weight + e0 * per_edge);
     }
   }
+}
+
+template <typename T, typename Index>
+EdgeCorners<T> compute_corners(const FilterGeometry<T>& geometry, int64_t rows, const int64_t* splits,
+                               const Index* src, const T* row_pos, const T* src_pos, const Extents<T>& extents,
+                               const T* edge_importance, const T* src_importance, bool normalize) {
+  EdgeCorners<T> c;
+  c.per_edge = geometry.num_corners();
+  c.size = splits[rows] * c.per_edge;
+  c.own_cell = ReusedArray<int32_t>(c.size);
+  c.own_weight = ReusedArray<T>(c.size);
+  compute_corners_into(geometry, rows, splits, src, row_pos, src_pos, extents, edge_importance, src_importance,
+                       normalize, c.own_cell.data(), c.own_weight.data());
+  c.cell = c.own_cell.data();
+  c.weight = c.own_weight.data();
+  return c;
+}
+
+// Corners the caller computed earlier (per_edge per edge, num_edges edges).
+template <typename T>
+EdgeCorners<T> given_corners(int per_edge, int64_t num_edges, const int32_t* cell, const T* weight) {
+  EdgeCorners<T> c;
+  c.per_edge = per_edge;
+  c.size = num_edges * per_edge;
+  c.cell = cell;
+  c.weight = weight;
   return c;
 }
 
@@ -415,7 +442,7 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
 // Non-zero corner weights: an upper bound of the touched (row, cell) pairs.
 template <typename T>
 int64_t live_corners(const EdgeCorners<T>& corners) {
-  return std::count_if(corners.weight.data(), corners.weight.data() + corners.size, [](T w) { return w != T(0); });
+  return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
 }
 
 // Dense im2col when the corners of an average row cover at least half of the cells.

@@ -44,12 +44,15 @@ at::Tensor cconv_cuda(const at::Tensor& filters, const at::Tensor& out_positions
                       const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
                       const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
                       bool align_corners, c10::string_view coordinate_mapping, bool normalize,
-                      c10::string_view interpolation) {
+                      c10::string_view interpolation, const c10::optional<at::Tensor>& corner_cells,
+                      const c10::optional<at::Tensor>& corner_weights) {
   const char* op = "dmcf::cconv";
   const ConvSizes s = check_cconv(op, filters, out_positions, extents, offset, inp_positions, inp_features,
                                   inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
+  // Checked, not read: the device engine computes the corners chunk by chunk as it goes.
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
   at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
@@ -73,13 +76,15 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cuda(
     const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
     c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation, bool need_features_grad,
-    bool need_filters_grad) {
+    bool need_filters_grad, const c10::optional<at::Tensor>& corner_cells,
+    const c10::optional<at::Tensor>& corner_weights) {
   const char* op = "dmcf::cconv_backward";
   const ConvSizes s = check_cconv(op, filters, out_positions, extents, offset, inp_positions, inp_features,
                                   inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
                                   grad_output);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
   at::Tensor grad_features, grad_filters;
   if (need_features_grad) grad_features = at::zeros({s.num_inp, s.cin}, filters.options());
   if (need_filters_grad) grad_filters = at::zeros(filters.sizes(), filters.options());

@@ -171,21 +171,25 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
     points.push_back(o.query_points == DmcfOptions::QueryPoints::Voxel
                          ? ops::query_points(P, o.voxel_size, o.strides[s])
                          : particle_query_points(P, o.voxel_size, o.strides[s]));
-  // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once.
+  // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once, and
+  // compute its interpolation corners once for every layer between the two scales (all trunk convolutions
+  // share the kernel and its settings).
   std::map<std::pair<size_t, size_t>, NeighborList> lists;
-  const auto neighbors = [&](size_t sp, size_t s) -> const NeighborList& {
+  const auto neighbors = [&](size_t sp, size_t s, const ContinuousConv& conv) -> const NeighborList& {
     auto it = lists.find({sp, s});
-    if (it == lists.end())
-      it = lists.emplace(std::make_pair(sp, s), find_neighbors(points[sp], points[s],
-                                                               o.particle_radii[std::max(s, sp)], Window::Poly6,
-                                                               false))
-               .first;
+    if (it == lists.end()) {
+      NeighborList list = find_neighbors(points[sp], points[s], o.particle_radii[std::max(s, sp)], Window::Poly6, false);
+      conv->add_corners(list, points[sp], points[s]);
+      it = lists.emplace(std::make_pair(sp, s), std::move(list)).first;
+    }
     return it->second;
   };
   std::vector<NeighborList> bnd_lists;  // boundary_all_layers: boundary -> scale s, radius particle_radii[s]
   if (o.boundary_all_layers)
-    for (size_t s = 0; s < points.size(); ++s)
+    for (size_t s = 0; s < points.size(); ++s) {
       bnd_lists.push_back(find_neighbors(bnd, points[s], o.particle_radii[s], Window::Poly6, false));
+      bnd_convs_[1][s]->add_corners(bnd_lists.back(), bnd, points[s]);
+    }
   std::vector<at::Tensor> h = {h0};
   for (size_t l = 1; l < convs_.size(); ++l) {
     std::vector<at::Tensor> relu_h;
@@ -194,7 +198,8 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
     for (size_t s = 0; s < convs_[l].size(); ++s) {
       at::Tensor out;
       for (size_t sp = 0; sp < convs_[l][s].size(); ++sp) {
-        const at::Tensor y = convs_[l][s][sp]->forward(relu_h[sp], points[sp], points[s], &neighbors(sp, s));
+        ContinuousConv& conv = convs_[l][s][sp];
+        const at::Tensor y = conv->forward(relu_h[sp], points[sp], points[s], &neighbors(sp, s, conv));
         out = out.defined() ? out + y : y;
       }
       if (o.boundary_all_layers) out = out + bnd_convs_[l][s]->forward(bnd_feats, bnd, points[s], &bnd_lists[s]);

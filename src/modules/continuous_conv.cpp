@@ -41,6 +41,18 @@ NeighborList ContinuousConvImpl::neighbors(const at::Tensor& inp_positions, cons
   return find_neighbors(inp_positions, out_positions, options.radius(), window_, options.ignore_query_points());
 }
 
+void ContinuousConvImpl::add_corners(NeighborList& list, const at::Tensor& inp_positions,
+                                     const at::Tensor& out_positions) const {
+  if (!out_positions.is_cpu()) return;
+  const at::Tensor none = at::empty({0}, out_positions.options());
+  const auto c = ops::conv_corners(options.kernel_size(), out_positions, extent_of(options.radius(), out_positions),
+                                   at::zeros({3}, none.options()), inp_positions, none, list.index, list.importance,
+                                   list.row_splits, options.align_corners(), options.coordinate_mapping(),
+                                   options.normalize(), options.interpolation());
+  list.corner_cells = c.cells;
+  list.corner_weights = c.weights;
+}
+
 at::Tensor ContinuousConvImpl::forward(const at::Tensor& inp_features, const at::Tensor& inp_positions,
                                        const at::Tensor& out_positions, const NeighborList* neighbors) {
   NeighborList own;
@@ -52,7 +64,8 @@ at::Tensor ContinuousConvImpl::forward(const at::Tensor& inp_features, const at:
   at::Tensor out = ops::cconv(kernel, out_positions, extent_of(options.radius(), kernel), at::zeros({3}, none.options()),
                               inp_positions, inp_features, none, neighbors->index, neighbors->importance,
                               neighbors->row_splits, options.align_corners(), options.coordinate_mapping(),
-                              options.normalize(), options.interpolation());
+                              options.normalize(), options.interpolation(),
+                              {neighbors->corner_cells, neighbors->corner_weights});
   return bias.defined() ? out + bias : out;
 }
 

@@ -38,6 +38,11 @@ class ContinuousConvImpl : public torch::nn::Cloneable<ContinuousConvImpl> {
   // The neighbour list this layer would search for (to share it between layers with the same radius).
   NeighborList neighbors(const at::Tensor& inp_positions, const at::Tensor& out_positions) const;
 
+  // Computes the interpolation corners of `list` for this layer once, so that the layers reading the list
+  // skip that step; they must share this layer's kernel size, radius, mapping, interpolation, alignment and
+  // normalisation. CPU only: on a GPU the convolution computes its own as it goes (a no-op there).
+  void add_corners(NeighborList& list, const at::Tensor& inp_positions, const at::Tensor& out_positions) const;
+
   // out[o] = sum over inputs within the radius of out_positions[o] (+ bias). Pass `neighbors` to reuse a
   // list made by neighbors() or find_neighbors() with this layer's radius and window.
   at::Tensor forward(const at::Tensor& inp_features, const at::Tensor& inp_positions, const at::Tensor& out_positions,

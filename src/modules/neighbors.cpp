@@ -27,7 +27,11 @@ NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries,
                             bool ignore_query_points) {
   at::NoGradGuard no_grad;
   auto found = ops::radius_search(points, queries, radius, ignore_query_points, window != Window::None);
-  return {found.index, found.row_splits, window_importance(found.distances, radius, window)};
+  NeighborList list;
+  list.index = found.index;
+  list.row_splits = found.row_splits;
+  list.importance = window_importance(found.distances, radius, window);
+  return list;
 }
 
 }  // namespace dmcf

@@ -18,6 +18,8 @@ struct NeighborList {
   at::Tensor index;       // [E] int32
   at::Tensor row_splits;  // [num_queries + 1] int64
   at::Tensor importance;  // [E] window values, or empty for Window::None
+  // The interpolation corners of the layers that read this list (ContinuousConv::add_corners), or undefined.
+  at::Tensor corner_cells, corner_weights;
 };
 
 // Neighbours of each query point among points within radius (inclusive), with window importances.

@@ -8,6 +8,7 @@ dmcf_add_test(test_ops LABEL ops
     test_errors.cpp
     test_larger.cpp
     test_engine_paths.cpp
+    test_corners.cpp
   LIBS dmcf_ops dmcf_test_support)
 
 # Python interop: the schemas, argument names and defaults as torch.ops.dmcf.* sees them. /usr/bin/python3 is

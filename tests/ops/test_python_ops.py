@@ -145,7 +145,11 @@ def main():
     expect = {
         "cconv": ["filters", "out_positions", "extents", "offset", "inp_positions", "inp_features",
                   "inp_importance", "neighbors_index", "neighbors_importance", "neighbors_row_splits",
-                  "align_corners", "coordinate_mapping", "normalize", "interpolation"],
+                  "align_corners", "coordinate_mapping", "normalize", "interpolation", "corner_cells",
+                  "corner_weights"],
+        "conv_corners": ["kernel_size", "out_positions", "extents", "offset", "inp_positions", "inp_importance",
+                         "neighbors_index", "neighbors_importance", "neighbors_row_splits", "align_corners",
+                         "coordinate_mapping", "normalize", "interpolation"],
         "ascc": ["filters", "positions", "extents", "features", "neighbors_index", "neighbors_importance",
                  "neighbors_row_splits", "align_corners", "coordinate_mapping", "interpolation"],
         "radius_search": ["points", "queries", "radius", "ignore_query_point", "return_distances"],
@@ -211,6 +215,16 @@ def main():
             want = cconv_loop(filters.numpy(), outp.numpy(), ext.numpy(), offset.numpy(), inp.numpy(),
                               feats.numpy(), ni, ns, align, "identity", interp, normalize=True)
             check(close(got.numpy(), want, 1e-12), f"cconv identity / {interp} align_corners={align} normalize")
+    # Corners computed once and handed to cconv change nothing.
+    cells, weights = ops.conv_corners(list(filters.shape[:3]), outp, ext, offset, inp, empty, nidx, empty, nsplits,
+                                      align_corners=True, coordinate_mapping="ball_to_cube_volume_preserving")
+    check(cells.dtype == torch.int32 and tuple(cells.shape) == (nidx.numel(), 8) and weights.shape == cells.shape,
+          f"conv_corners shapes {tuple(cells.shape)} {tuple(weights.shape)}")
+    plain = ops.cconv(filters, outp, ext, offset, inp, feats, empty, nidx, empty, nsplits, align_corners=True,
+                      coordinate_mapping="ball_to_cube_volume_preserving")
+    given = ops.cconv(filters, outp, ext, offset, inp, feats, empty, nidx, empty, nsplits, align_corners=True,
+                      coordinate_mapping="ball_to_cube_volume_preserving", corner_cells=cells, corner_weights=weights)
+    check(torch.equal(plain, given), "cconv with the corners of conv_corners equals cconv")
 
     w = filters.clone().requires_grad_(True)
     f = feats.clone().requires_grad_(True)

@@ -11,13 +11,29 @@
 
 namespace dmcf::ops {
 
-// Continuous convolution with Open3D's continuous_conv argument order and semantics.
+// The interpolation corners of a convolution's edges: cells [E, C] int32 (kernel cell of each corner) and
+// weights [E, C] (every scale folded in), C corners per edge (2 per axis of size > 1; 1 for nearest). Both
+// undefined: cconv computes them itself.
+struct Corners {
+  at::Tensor cells, weights;
+};
+
+// Continuous convolution with Open3D's continuous_conv argument order and semantics. corners: those of
+// conv_corners for the same arguments, a shortcut that leaves the result unchanged (CUDA computes its own).
 at::Tensor cconv(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
                  const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
                  const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
                  const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
                  bool align_corners = false, const std::string& coordinate_mapping = "ball_to_cube_radial",
-                 bool normalize = false, const std::string& interpolation = "linear");
+                 bool normalize = false, const std::string& interpolation = "linear", const Corners& corners = {});
+
+// The corners cconv uses for filters of kernel_size [D, H, W] (CPU tensors only).
+Corners conv_corners(const std::vector<int64_t>& kernel_size, const at::Tensor& out_positions,
+                     const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
+                     const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
+                     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
+                     bool align_corners = false, const std::string& coordinate_mapping = "ball_to_cube_radial",
+                     bool normalize = false, const std::string& interpolation = "linear");
 
 // Antisymmetric continuous convolution: out_i = sum_j a_ij K(x_j - x_i)^T (f_i + f_j), fused.
 at::Tensor ascc(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
@@ -33,7 +49,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward(
     const at::Tensor& inp_features, const at::Tensor& inp_importance, const at::Tensor& neighbors_index,
     const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
     const std::string& coordinate_mapping, bool normalize, const std::string& interpolation,
-    bool need_features_grad, bool need_filters_grad);
+    bool need_features_grad, bool need_filters_grad, const Corners& corners = {});
 std::tuple<at::Tensor, at::Tensor> ascc_backward(
     const at::Tensor& grad_output, const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
     const at::Tensor& features, const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
