@@ -73,9 +73,10 @@ class ForwardWriter {
   const std::string& body() const { return body_; }
   const ConvCall& conv_call() const { return call_; }
 
-  // ContinuousConvImpl::forward: the convolution plus its bias.
+  // ContinuousConvImpl::forward: the convolution plus its bias; corners: a variable made by corners() for a
+  // list several layers share.
   std::string conv(const std::string& name, const std::string& features, const std::string& inp,
-                   const std::string& out, const std::string& neighbors) {
+                   const std::string& out, const std::string& neighbors, const std::string& corners = "(None, None)") {
     const auto& c = layer<ContinuousConvImpl>(model_, name);
     const ConvCall call = call_of(c.options);
     if (!has_call_) call_ = call, has_call_ = true;
@@ -84,8 +85,16 @@ class ForwardWriter {
                                   "' has convolution options (coordinate mapping, interpolation, align_corners, "
                                   "normalize) that differ from the model's other convolutions");
     const std::string term = "self.cconv(" + attr(name, "kernel") + ", " + num(2 * c.options.radius()) + ", " +
-                             features + ", " + inp + ", " + out + ", " + neighbors + ")";
+                             features + ", " + inp + ", " + out + ", " + neighbors + ", " + corners + ")";
     return c.bias.defined() ? "(" + term + " + " + attr(name, "bias") + ")" : term;
+  }
+
+  // ContinuousConvImpl::add_corners for layer `name`: the corners of its list, for every layer that reads it.
+  std::string corners(const std::string& name, const std::string& inp, const std::string& out,
+                      const std::string& neighbors) {
+    const auto& c = layer<ContinuousConvImpl>(model_, name);
+    return "self.corners(" + attr(name, "kernel") + ", " + num(2 * c.options.radius()) + ", " + inp + ", " + out +
+           ", " + neighbors + ")";
   }
 
   // The neighbour list ContinuousConvImpl::neighbors would search for layer `name`.
@@ -112,6 +121,8 @@ std::string h(size_t l, size_t s) { return "h" + std::to_string(l) + "_" + std::
 std::string p(size_t s) { return "p" + std::to_string(s); }
 std::string nb(size_t sp, size_t s) { return "nb_" + std::to_string(sp) + "to" + std::to_string(s); }
 std::string nb_bnd(size_t s) { return "nb_bnd_to" + std::to_string(s); }
+std::string cr(size_t sp, size_t s) { return "corners_" + std::to_string(sp) + "to" + std::to_string(s); }
+std::string cr_bnd(size_t s) { return "corners_bnd_to" + std::to_string(s); }
 
 // Steps 1.-5. of DmcfImpl::forward: frame, advection, crop, features, preprocessing into h0_0 over p0.
 void write_inputs(ForwardWriter& w, const DmcfOptions& o) {
@@ -168,8 +179,10 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
   for (size_t s = 1; s < scales; ++s)
     w.line(p(s) + " = " + query + "(p0, " + floats(o.voxel_size) + ", " + std::to_string(o.strides[s]) + ")");
   if (o.boundary_all_layers)
-    for (size_t s = 0; s < scales; ++s)
+    for (size_t s = 0; s < scales; ++s) {
       w.line(nb_bnd(s) + " = self.neighbors(bnd, " + p(s) + ", " + num(o.particle_radii[s]) + ", \"poly6\", False)");
+      w.line(cr_bnd(s) + " = " + w.corners("bnd_conv1_to" + std::to_string(s), "bnd", p(s), nb_bnd(s)));
+    }
   std::vector<std::vector<bool>> searched(scales, std::vector<bool>(scales, false));
   std::vector<int64_t> in_channels = {3 * o.layer_channels[0][0]};
   for (size_t l = 1; l < layers; ++l) {
@@ -179,18 +192,21 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
       w.line("a" + std::to_string(l - 1) + "_" + std::to_string(s) + " = torch.relu(" + h(l - 1, s) + ")");
     for (size_t s = 0; s < out_channels.size(); ++s) {
       for (size_t sp = 0; sp < in_channels.size(); ++sp) {
+        const std::string name = "conv" + std::to_string(l) + "_" + std::to_string(sp) + "to" + std::to_string(s);
         if (!searched[sp][s]) {
           w.line(nb(sp, s) + " = self.neighbors(" + p(sp) + ", " + p(s) + ", " +
                  num(o.particle_radii[std::max(s, sp)]) + ", \"poly6\", False)");
+          w.line(cr(sp, s) + " = " + w.corners(name, p(sp), p(s), nb(sp, s)));
           searched[sp][s] = true;
         }
-        const std::string y = w.conv("conv" + std::to_string(l) + "_" + std::to_string(sp) + "to" + std::to_string(s),
-                                     "a" + std::to_string(l - 1) + "_" + std::to_string(sp), p(sp), p(s), nb(sp, s));
+        const std::string y =
+            w.conv(name, "a" + std::to_string(l - 1) + "_" + std::to_string(sp), p(sp), p(s), nb(sp, s), cr(sp, s));
         w.line(h(l, s) + " = " + (sp ? h(l, s) + " + " : "") + y);
       }
       if (o.boundary_all_layers)
         w.line(h(l, s) + " = " + h(l, s) + " + " +
-               w.conv("bnd_conv" + std::to_string(l) + "_to" + std::to_string(s), "bnd_feats", "bnd", p(s), nb_bnd(s)));
+               w.conv("bnd_conv" + std::to_string(l) + "_to" + std::to_string(s), "bnd_feats", "bnd", p(s), nb_bnd(s),
+                      cr_bnd(s)));
       if (s < in_channels.size()) {
         const std::string a = "a" + std::to_string(l - 1) + "_" + std::to_string(s);
         w.line(h(l, s) + " = " + h(l, s) + " + " + w.dense("dense" + std::to_string(l) + "_" + std::to_string(s), a));
@@ -299,9 +315,11 @@ std::string dmcf_torchscript_source(const DmcfImpl& model) {
 
   std::string src = kHelpers;
   if (model.options.query_points == DmcfOptions::QueryPoints::Particles) src += kParticleQueryPoints;
+  const std::string options = boolean(c.align_corners) + ", " + quoted(c.coordinate_mapping) + ", " +
+                              boolean(c.normalize) + ", " + quoted(c.interpolation);
   src += R"(
 def cconv(self, kernel: Tensor, extent: float, features: Tensor, inp_positions: Tensor, out_positions: Tensor,
-          neighbors: Tuple[Tensor, Tensor, Tensor]) -> Tensor:
+          neighbors: Tuple[Tensor, Tensor, Tensor], corners: Tuple[Optional[Tensor], Optional[Tensor]]) -> Tensor:
     # one continuous convolution without its bias (modules/continuous_conv.cpp)
     index, row_splits, importance = neighbors
     extents = torch.full([1, 1], extent, dtype=kernel.dtype, device=kernel.device)
@@ -309,8 +327,23 @@ def cconv(self, kernel: Tensor, extent: float, features: Tensor, inp_positions: 
     no_importance = torch.empty([0], dtype=kernel.dtype, device=kernel.device)
     return dmcf.cconv(kernel, out_positions, extents, offset, inp_positions, features, no_importance, index,
                       importance, row_splits, )" +
-         boolean(c.align_corners) + ", " + quoted(c.coordinate_mapping) + ", " + boolean(c.normalize) + ", " +
-         quoted(c.interpolation) + ")\n";
+         options + R"(, corners[0], corners[1])
+
+def corners(self, kernel: Tensor, extent: float, inp_positions: Tensor, out_positions: Tensor,
+            neighbors: Tuple[Tensor, Tensor, Tensor]) -> Tuple[Optional[Tensor], Optional[Tensor]]:
+    # the interpolation corners of a list that several layers read, computed once (on the CPU; a GPU
+    # convolution computes its own)
+    if out_positions.device.type != "cpu":
+        return None, None
+    index, row_splits, importance = neighbors
+    extents = torch.full([1, 1], extent, dtype=kernel.dtype, device=kernel.device)
+    offset = torch.zeros([3], dtype=kernel.dtype, device=kernel.device)
+    no_importance = torch.empty([0], dtype=kernel.dtype, device=kernel.device)
+    cells, weights = dmcf.conv_corners([kernel.size(0), kernel.size(1), kernel.size(2)], out_positions, extents,
+                                       offset, inp_positions, no_importance, index, importance, row_splits, )" +
+         options + R"()
+    return cells, weights
+)";
   if (model.options.output == DmcfOptions::Output::Ascc) {
     const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
     src += R"(
