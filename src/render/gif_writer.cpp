@@ -1,8 +1,11 @@
 #include "render/gif_writer.h"
 
+#include <fcntl.h>
 #include <gif_lib.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "render/render.h"
@@ -31,7 +34,10 @@ GifWriter::GifWriter(const std::string& path, int width, int height, int delay_c
   }
 
   int err = 0;
-  gif_ = EGifOpenFileName(path.c_str(), false, &err);
+  // Opened here, not by EGifOpenFileName, which creates files 0600: the GIF gets the usual 0666 & ~umask.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
+  if (fd < 0) throw std::runtime_error("output '" + path + "': cannot create GIF: " + std::strerror(errno));
+  gif_ = EGifOpenFileHandle(fd, &err);  // closes fd when it fails and in EGifCloseFile
   if (!gif_) fail(path, "cannot create GIF", err);
   EGifSetGifVersion(gif_, true);
   std::vector<GifColorType> colours(256);

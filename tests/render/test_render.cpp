@@ -408,6 +408,9 @@ TEST_CASE("an animated GIF of a falling block: GIF89a, looping, one image per dr
   }
   DGifCloseFile(g, &err);
   CHECK(dir.entries() == 2);
+  // Readable as any new file of this process is (giflib alone would create it 0600).
+  std::ofstream(dir / "plain.txt") << "x";
+  CHECK(fs::status(o.out_path).permissions() == fs::status(dir / "plain.txt").permissions());
 }
 
 TEST_CASE("an MP4 of a falling block: H.264, one video frame per drawn frame, the same pictures as PNGs", "[eval]") {
@@ -422,6 +425,8 @@ TEST_CASE("an MP4 of a falling block: H.264, one video frame per drawn frame, th
   REQUIRE(r.frames == std::vector<std::size_t>{0, 2, 4, 6, 8, 10, 12});
   CHECK(dir.entries() == 2);
 
+  std::ofstream(dir / "plain.txt") << "x";
+  CHECK(fs::status(o.out_path).permissions() == fs::status(dir / "plain.txt").permissions());
   const Video v = decode_video(o.out_path);
   CHECK(v.codec == "h264");
   CHECK(v.width == 640);
