@@ -2,7 +2,8 @@
 # The main job in one command: system packages, build, the small demo data set (SPH), training of the demo
 # DMCF model and the demo CConv baseline, their evaluation on the demo test split beside the no-network
 # baseline (advection with gravity), TorchScript export of the DMCF model and an animation of its rollout.
-# Everything lands in demo-output/: results.md, results.json, metrics.png, model.pt, rollout.gif, runs/.
+# Everything lands in demo-output/: results.md, results.json, metrics.png, model.pt, rollout.gif, rollout.mp4,
+# runs/.
 #
 # Usage: scripts/demo.sh [--out DIR] [--build DIR] [--data DIR] [--tiny] [--no-setup]
 #   --tiny       seconds instead of minutes: a tiny data set and a few iterations (what the test suite runs)
@@ -89,6 +90,7 @@ step "exporting the DMCF model to TorchScript"
 
 step "rendering the DMCF rollout"
 "$dmcf" render --rollout "$work/eval/dmcf/rollout.h5" --out "$work/rollout.gif"
+"$dmcf" render --rollout "$work/eval/dmcf/rollout.h5" --out "$work/rollout.mp4"
 
 rm -rf "$out"
 mv "$work" "$out"

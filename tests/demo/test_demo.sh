@@ -6,7 +6,7 @@ src=$1 build=$2
 out=$(mktemp -d)/demo-output
 trap 'rm -rf "$(dirname "$out")"' EXIT
 bash "$src/scripts/demo.sh" --tiny --no-setup --build "$build" --out "$out" >"$out.log" 2>&1 || { tail -40 "$out.log"; exit 1; }
-for f in results.md results.json metrics.png model.pt rollout.gif runs/dmcf/model runs/cconv/model; do
+for f in results.md results.json metrics.png model.pt rollout.gif rollout.mp4 runs/dmcf/model runs/cconv/model; do
   [ -s "$out/$f" ] || { echo "missing $out/$f"; exit 1; }
 done
 /usr/bin/python3 - "$out/results.json" <<'PY'
@@ -21,5 +21,6 @@ for name in ("dmcf", "cconv", "advection"):
 PY
 grep -q "dmcf" "$out/results.md"
 [ "$(head -c 6 "$out/rollout.gif")" = "GIF89a" ]
+[ "$(head -c 8 "$out/rollout.mp4" | tail -c 4)" = "ftyp" ]  # an ISO media file: its first box
 [ ! -e "$out.partial" ]
 echo "demo_tiny: ok"
