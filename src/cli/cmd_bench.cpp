@@ -1,8 +1,8 @@
 // `dmcf bench --model M | --config C ...`: ms per frame of a model (median of repeated steps after warm-up, no
 // gradient) and of the SPH solver on the same generated scene, side by side.
 //
-// The scene, per fluid particle count N: a block of fluid on the lattice at the model's particle spacing
-// radius() / 2, resting in the lower corner of a square (cubic) tank, under gravity. The model reads the tank's
+// The scene, per fluid particle count N: a block of fluid on the lattice at --spacing (default radius() / 2,
+// the spacing when the finest search radius is twice it; WBC-SPH data have dx = radius()), resting in the lower corner of a square (cubic) tank, under gravity. The model reads the tank's
 // surface samples as its boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
 #include <torch/torch.h>
 
@@ -25,13 +25,14 @@ namespace {
 
 const char* const kUsage =
     "usage: dmcf bench (--model M | --config C) [--particles N[,N...]] [--steps K] [--sph-frames F]\n"
-    "                  [--threads T]\n"
+    "                  [--threads T] [--spacing DX]\n"
     "  --model M         a model file (dmcf init, import-tf, train)\n"
     "  --config C        a model config: the model with random weights\n"
     "  --particles N,..  fluid particle counts, default 2304,15000 (the WaterRamps and WBC-SPH sizes)\n"
     "  --steps K         timed model steps per size (median reported), default 10\n"
     "  --sph-frames F    timed SPH frames per size (median reported), default 5; 0 skips the solver\n"
     "  --threads T       CPU threads, default 2\n"
+    "  --spacing DX      particle spacing of the scene in m, default half the model's finest search radius\n"
     "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
 
 // Median of fn's wall time in ms over `reps` runs after `warmup` runs.
@@ -74,9 +75,8 @@ struct Row {
   double model_ms, sph_ms;
 };
 
-Row bench_size(StepModel& model, long n, int steps, int sph_frames) {
+Row bench_size(StepModel& model, long n, double dx, int steps, int sph_frames) {
   const int dim = model.dim();
-  const double dx = model.radius() / 2;
   const sph::Scene scene = tank_scene(dim, n, dx);
   sph::SolverParams params;
   params.dx = dx;
@@ -105,11 +105,13 @@ int cmd_bench(const Args& args) {
   std::string model_path, config_path;
   std::vector<long> counts;
   long steps = 10, sph_frames = 5, threads = 2;
+  double spacing = 0;
   ArgParser p("dmcf bench", kUsage);
   p.value("--model", &model_path).value("--config", &config_path).custom("--particles", [&](const std::string& v) {
     for (const auto& n : split_list(v)) counts.push_back(to_integer<long>(n, 1));
   });
   p.integer("--steps", &steps, 1L).integer("--sph-frames", &sph_frames, 0L).integer("--threads", &threads, 1L);
+  p.real("--spacing", &spacing, 0, true);
   if (const auto code = p.parse(args)) return *code;
   if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};
@@ -125,11 +127,12 @@ int cmd_bench(const Args& args) {
     name = config_path + " (random weights)";
   }
   model->eval();
+  const double dx = spacing > 0 ? spacing : model->radius() / 2;
   std::printf("%s: %dD, spacing %g, dt %g s; %ld threads; median of %ld model steps and %ld SPH frames\n\n",
-              name.c_str(), model->dim(), model->radius() / 2, model->dt(), threads, steps, sph_frames);
+              name.c_str(), model->dim(), dx, model->dt(), threads, steps, sph_frames);
   std::printf("| fluid | boundary | model ms/frame | SPH ms/frame | model/SPH |\n|---|---|---|---|---|\n");
   for (const long n : counts) {
-    const Row r = bench_size(*model, n, static_cast<int>(steps), static_cast<int>(sph_frames));
+    const Row r = bench_size(*model, n, dx, static_cast<int>(steps), static_cast<int>(sph_frames));
     if (sph_frames > 0)
       std::printf("| %ld | %ld | %.1f | %.1f | %.3f |\n", r.fluid, r.boundary, r.model_ms, r.sph_ms,
                   r.model_ms / r.sph_ms);
