@@ -5,14 +5,14 @@
 set -euo pipefail
 src=$1 build=$2
 dmcf="$build/bin/dmcf"
-out=$("$dmcf" bench --config "$src/configs/demo.yaml" --particles 40,90 --steps 1 --sph-frames 1 --threads 1)
+out=$("$dmcf" bench --config "$src/configs/wbc_sph.yaml" --particles 40,90 --steps 1 --sph-frames 1 --threads 1)
 grep -q "spacing 0.005," <<<"$out" || { echo "default spacing not radius/2: $out"; exit 1; }
 [ "$(grep -cE '^\| [0-9]+ \| [0-9]+ \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \|$' <<<"$out")" = 2 ] || { echo "rows: $out"; exit 1; }
-out=$("$dmcf" bench --config "$src/configs/demo.yaml" --particles 40 --steps 1 --sph-frames 0 --spacing 0.01)
+out=$("$dmcf" bench --config "$src/configs/wbc_sph.yaml" --particles 40 --steps 1 --sph-frames 0 --spacing 0.01)
 grep -q "spacing 0.01," <<<"$out" || { echo "--spacing not used: $out"; exit 1; }
 grep -qE '^\| [0-9]+ \| [0-9]+ \| [0-9.]+ \| - \| - \|$' <<<"$out" || { echo "row without SPH: $out"; exit 1; }
 set +e
-err=$("$dmcf" bench --config "$src/configs/demo.yaml" --spacing 0 2>&1 >/dev/null)
+err=$("$dmcf" bench --config "$src/configs/wbc_sph.yaml" --spacing 0 2>&1 >/dev/null)
 code=$?
 set -e
 [ "$code" = 2 ] || { echo "--spacing 0: exit $code"; exit 1; }
