@@ -10,18 +10,25 @@
 
 namespace dmcf {
 
-// The kernel grid of filters [D, H, W, Cin, Cout]; offset (3 values, any device) or undefined for zeros.
+// The kernel grid of kernel_size [D, H, W, ...] (a filters tensor's sizes will do); offset (3 values, any
+// device) or undefined for zeros.
 template <typename T>
-impl::FilterGeometry<T> make_geometry(const at::Tensor& filters, bool align_corners, impl::Mapping mapping,
+impl::FilterGeometry<T> make_geometry(at::IntArrayRef kernel_size, bool align_corners, impl::Mapping mapping,
                                       impl::Interpolation interpolation, const at::Tensor& offset) {
   const at::Tensor o = offset.defined() ? offset.to(at::kCPU).contiguous() : at::Tensor();
-  return impl::filter_geometry<T>(filters.size(0), filters.size(1), filters.size(2), mapping, interpolation,
+  return impl::filter_geometry<T>(kernel_size[0], kernel_size[1], kernel_size[2], mapping, interpolation,
                                   align_corners, o.defined() ? o.data_ptr<T>() : nullptr);
 }
 
-// Interpolation corners per edge for filters [D, H, W, ...] (impl::FilterGeometry::num_corners).
-inline int corners_per_edge(const at::Tensor& filters, impl::Interpolation interpolation) {
-  return impl::filter_geometry<float>(filters.size(0), filters.size(1), filters.size(2), impl::Mapping::Identity,
+template <typename T>
+impl::FilterGeometry<T> make_geometry(const at::Tensor& filters, bool align_corners, impl::Mapping mapping,
+                                      impl::Interpolation interpolation, const at::Tensor& offset) {
+  return make_geometry<T>(filters.sizes(), align_corners, mapping, interpolation, offset);
+}
+
+// Interpolation corners per edge for kernel_size [D, H, W, ...] (impl::FilterGeometry::num_corners).
+inline int corners_per_edge(at::IntArrayRef kernel_size, impl::Interpolation interpolation) {
+  return impl::filter_geometry<float>(kernel_size[0], kernel_size[1], kernel_size[2], impl::Mapping::Identity,
                                       interpolation, true, nullptr)
       .num_corners();
 }

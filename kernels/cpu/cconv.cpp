@@ -51,7 +51,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
   const auto mapping = parse_mapping(kOp, coordinate_mapping);
   const auto interp = parse_interpolation(kOp, interpolation);
   check_given_corners(kOp, corner_cells, corner_weights, filters, s.num_edges,
-                      corners_per_edge(filters, interp));
+                      corners_per_edge(filters.sizes(), interp));
   const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
@@ -85,7 +85,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
                                   grad_output);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
-  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters.sizes(), interp));
   const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
@@ -142,16 +142,15 @@ std::tuple<at::Tensor, at::Tensor> conv_corners_cpu(c10::ArrayRef<int64_t> kerne
                          neighbors_index, neighbors_importance, neighbors_row_splits);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
-  // The engine reads the geometry off a filters tensor: an empty one of the kernel's size.
-  const at::Tensor shape = at::empty({kernel_size[0], kernel_size[1], kernel_size[2], 0, 0}, out_positions.options());
-  const int per_edge = corners_per_edge(shape, interp);
+  const int per_edge = corners_per_edge(kernel_size, interp);
   at::Tensor cells = at::empty({num_edges, per_edge}, out_positions.options().dtype(at::kInt));
   at::Tensor weights = at::empty({num_edges, per_edge}, out_positions.options());
-  const CConvInputs in(shape, out_positions, extents, inp_positions, shape, inp_importance, neighbors_index,
+  const at::Tensor unread = at::empty({0}, out_positions.options());  // filters and features
+  const CConvInputs in(unread, out_positions, extents, inp_positions, unread, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
   AT_DISPATCH_FLOATING_TYPES(out_positions.scalar_type(), "dmcf::conv_corners", [&] {
     using T = scalar_t;
-    const auto g = make_geometry<T>(shape, align_corners, mapping, interp, offset);
+    const auto g = make_geometry<T>(kernel_size, align_corners, mapping, interp, offset);
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       compute_corners_into<T, Index>(g, in.out_positions.size(0), in.splits.data_ptr<int64_t>(),

@@ -52,7 +52,7 @@ at::Tensor cconv_cuda(const at::Tensor& filters, const at::Tensor& out_positions
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
   // Checked, not read: the device engine computes the corners chunk by chunk as it goes.
-  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters.sizes(), interp));
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
   at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
@@ -84,7 +84,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cuda(
                                   grad_output);
   const auto mapping = parse_mapping(op, coordinate_mapping);
   const auto interp = parse_interpolation(op, interpolation);
-  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters, interp));
+  check_given_corners(op, corner_cells, corner_weights, filters, s.num_edges, corners_per_edge(filters.sizes(), interp));
   at::Tensor grad_features, grad_filters;
   if (need_features_grad) grad_features = at::zeros({s.num_inp, s.cin}, filters.options());
   if (need_filters_grad) grad_filters = at::zeros(filters.sizes(), filters.options());

@@ -2,8 +2,9 @@
 // gradient) and of the SPH solver on the same generated scene, side by side.
 //
 // The scene, per fluid particle count N: a block of fluid on the lattice at --spacing (default radius() / 2,
-// the spacing when the finest search radius is twice it; WBC-SPH data have dx = radius()), resting in the lower corner of a square (cubic) tank, under gravity. The model reads the tank's
-// surface samples as its boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
+// the spacing when the finest search radius is twice it; WBC-SPH data have dx = radius()), resting in the
+// lower corner of a square (cubic) tank, under gravity. The model reads the tank's surface samples as its
+// boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
 #include <torch/torch.h>
 
 #include <algorithm>

@@ -23,7 +23,8 @@ std::uint8_t to_byte(double v) { return std::uint8_t(std::lround(std::fmin(std::
 }  // namespace
 
 GifWriter::GifWriter(const std::string& path, int width, int height, int delay_cs)
-    : path_(path), width_(width), height_(height), delay_cs_(delay_cs), lut_(std::size_t(1) << 18, -1), line_(std::size_t(width)) {
+    : path_(path), width_(width), height_(height), delay_cs_(delay_cs), lut_(std::size_t(1) << 18, -1),
+      line_(std::size_t(width)) {
   for (int i = 0; i < 16; ++i) {
     const std::uint8_t v = std::uint8_t(255 - 17 * i);  // 255, 238, ..., 0: holds 153 and 102 exactly
     palette_.insert(palette_.end(), {v, v, v});

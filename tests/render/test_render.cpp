@@ -367,14 +367,31 @@ TEST_CASE("3D: x-y projection drawn back to front by z", "[eval]") {
   CHECK(near(img.at(r.layout.to_pixel(0, 0.5, 0.5)), speed_colour(1.0), 3));
 }
 
-TEST_CASE("an animated GIF of a falling block: GIF89a, looping, one image per drawn frame", "[eval]") {
-  TempDir dir("gif");
-  const double dt = 0.02;
-  write_rollout(dir / "r.h5", dt, 2, {falling_block(13, dt)});
+namespace {
+
+// The animation tests' input: falling_block(13 frames, dt) in dir/r.h5, every 2nd frame drawn into dir/<file>.
+constexpr double kFallDt = 0.02;
+RenderOptions falling_block_animation(const TempDir& dir, const std::string& file) {
+  write_rollout(dir / "r.h5", kFallDt, 2, {falling_block(13, kFallDt)});
   RenderOptions o;
   o.rollout_path = dir / "r.h5";
-  o.out_path = dir / "r.gif";
+  o.out_path = dir / file;
   o.every = 2;
+  return o;
+}
+
+// Whether `path` has the permissions of any new file of this process (giflib alone creates its files 0600).
+bool has_new_file_permissions(const TempDir& dir, const std::string& path) {
+  std::ofstream(dir / "plain.txt") << "x";
+  return fs::status(path).permissions() == fs::status(dir / "plain.txt").permissions();
+}
+
+}  // namespace
+
+TEST_CASE("an animated GIF of a falling block: GIF89a, looping, one image per drawn frame", "[eval]") {
+  TempDir dir("gif");
+  const double dt = kFallDt;
+  const RenderOptions o = falling_block_animation(dir, "r.gif");
   const RenderResult r = render_rollout(o);
   REQUIRE(r.frames == std::vector<std::size_t>{0, 2, 4, 6, 8, 10, 12});
 
@@ -408,25 +425,16 @@ TEST_CASE("an animated GIF of a falling block: GIF89a, looping, one image per dr
   }
   DGifCloseFile(g, &err);
   CHECK(dir.entries() == 2);
-  // Readable as any new file of this process is (giflib alone would create it 0600).
-  std::ofstream(dir / "plain.txt") << "x";
-  CHECK(fs::status(o.out_path).permissions() == fs::status(dir / "plain.txt").permissions());
+  CHECK(has_new_file_permissions(dir, o.out_path));
 }
 
 TEST_CASE("an MP4 of a falling block: H.264, one video frame per drawn frame, the same pictures as PNGs", "[eval]") {
   TempDir dir("mp4");
-  const double dt = 0.02;
-  write_rollout(dir / "r.h5", dt, 2, {falling_block(13, dt)});
-  RenderOptions o;
-  o.rollout_path = dir / "r.h5";
-  o.out_path = dir / "r.mp4";
-  o.every = 2;
+  const RenderOptions o = falling_block_animation(dir, "r.mp4");
   const RenderResult r = render_rollout(o);
   REQUIRE(r.frames == std::vector<std::size_t>{0, 2, 4, 6, 8, 10, 12});
   CHECK(dir.entries() == 2);
-
-  std::ofstream(dir / "plain.txt") << "x";
-  CHECK(fs::status(o.out_path).permissions() == fs::status(dir / "plain.txt").permissions());
+  CHECK(has_new_file_permissions(dir, o.out_path));
   const Video v = decode_video(o.out_path);
   CHECK(v.codec == "h264");
   CHECK(v.width == 640);
