@@ -5,6 +5,7 @@ add_library(dmcf_ops SHARED
   cpu/cconv.cpp
   cpu/ascc.cpp
   cpu/radius_search.cpp
+  cpu/transpose_neighbors.cpp
   cpu/query_points.cpp
   autograd/cconv.cpp
   autograd/ascc.cpp

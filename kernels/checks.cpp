@@ -90,9 +90,9 @@ bool device_neighbors_ok(const at::Tensor& index, const at::Tensor& splits, int6
   return v[0] == 0 && v[1] == num_edges && v[2] == 0 && (num_edges == 0 || (v[3] >= 0 && v[4] < num_sources));
 }
 
-int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
-                        const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref,
-                        const char* ref_name = "filters") {
+// The lists alone (index, row splits) on ref's device; returns the number of edges.
+int64_t check_lists(const char* op, const at::Tensor& index, const at::Tensor& splits, int64_t num_rows,
+                    int64_t num_sources, const at::Tensor& ref) {
   require_defined(op, "neighbors_index", index);
   require_defined(op, "neighbors_row_splits", splits);
   if (index.dim() != 1) fail(op, "neighbors_index", "a 1-D tensor [E]", shape_of(index));
@@ -107,10 +107,7 @@ int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tenso
   const int64_t num_edges = index.size(0);
   // On a device, one transfer of a summary instead of the splits and two scalars (each a host synchronisation);
   // only a failing check falls through to the host copy below, which names the first bad entry.
-  if (!splits.is_cpu() && device_neighbors_ok(index, splits, num_rows, num_sources)) {
-    check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge", ref_name);
-    return num_edges;
-  }
+  if (!splits.is_cpu() && device_neighbors_ok(index, splits, num_rows, num_sources)) return num_edges;
   const at::Tensor s = splits.cpu();
   const int64_t* sp = s.data_ptr<int64_t>();
   if (sp[0] != 0) fail(op, "neighbors_row_splits", "a first entry of 0", std::to_string(sp[0]));
@@ -130,6 +127,13 @@ int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tenso
       fail(op, "neighbors_index", "values in [0, " + std::to_string(num_sources) + ") (number of input points)",
            "values in [" + std::to_string(mn) + ", " + std::to_string(mx) + "]");
   }
+  return num_edges;
+}
+
+int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
+                        const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref,
+                        const char* ref_name = "filters") {
+  const int64_t num_edges = check_lists(op, index, splits, num_rows, num_sources, ref);
   check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge", ref_name);
   return num_edges;
 }
@@ -267,6 +271,20 @@ void check_radius_search(const char* op, const at::Tensor& points, const at::Ten
   if (!(radius > 0)) fail(op, "radius", "a positive number", std::to_string(radius));
   if (points.size(0) > std::numeric_limits<int32_t>::max())
     fail(op, "points", "fewer than 2^31 points (int32 indices)", std::to_string(points.size(0)));
+}
+
+int64_t check_transpose_neighbors(const char* op, const at::Tensor& neighbors_index,
+                                  const at::Tensor& neighbors_row_splits, int64_t num_points) {
+  require_defined(op, "neighbors_row_splits", neighbors_row_splits);
+  if (neighbors_row_splits.dim() != 1 || neighbors_row_splits.size(0) < 1)
+    fail(op, "neighbors_row_splits", "a 1-D tensor [number of query points + 1]", shape_of(neighbors_row_splits));
+  if (num_points < 0) fail(op, "num_points", "a non-negative number", std::to_string(num_points));
+  const int64_t rows = neighbors_row_splits.size(0) - 1;
+  check_lists(op, neighbors_index, neighbors_row_splits, rows, num_points, neighbors_index);
+  if (neighbors_index.scalar_type() == at::kInt && rows > std::numeric_limits<int32_t>::max())
+    fail(op, "neighbors_index", "int64 for more than 2^31 - 1 query points (the transposed index holds them)",
+         "int32 with " + std::to_string(rows) + " query points");
+  return rows;
 }
 
 std::array<double, 3> check_query_points(const char* op, const at::Tensor& positions,

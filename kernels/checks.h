@@ -49,6 +49,11 @@ ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor
 // device; radius > 0.
 void check_radius_search(const char* op, const at::Tensor& points, const at::Tensor& queries, double radius);
 
+// dmcf::transpose_neighbors: CSR lists (index int32 or int64 with values in [0, num_points), splits int64 from
+// 0 to E, non-decreasing) on one device. Returns the number of query points (rows).
+int64_t check_transpose_neighbors(const char* op, const at::Tensor& neighbors_index,
+                                  const at::Tensor& neighbors_row_splits, int64_t num_points);
+
 // dmcf::query_points: positions [N, 3] floating, 3 voxel sizes >= 0 (one > 0), stride >= 1. Returns the
 // voxel size times the stride.
 std::array<double, 3> check_query_points(const char* op, const at::Tensor& positions,

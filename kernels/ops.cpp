@@ -37,6 +37,11 @@ TORCH_LIBRARY(dmcf, m) {
   m.def(
       "radius_search(Tensor points, Tensor queries, float radius, bool ignore_query_point=False, "
       "bool return_distances=True) -> (Tensor, Tensor, Tensor)");
+  // The lists of the opposite search direction (points and queries swapped, same radius): the same edges
+  // regrouped by point, rows ascending, and for each the edge of the input lists it is (CPU only).
+  m.def(
+      "transpose_neighbors(Tensor neighbors_index, Tensor neighbors_row_splits, int num_points) -> "
+      "(Tensor, Tensor, Tensor)");
   m.def("query_points(Tensor positions, float[] voxel_size, int stride) -> Tensor");
 }
 
@@ -137,6 +142,14 @@ Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, dou
           "dmcf::radius_search");
   auto [index, splits, distances] = handle.call(points, queries, radius, ignore_query_point, return_distances);
   return {index, splits, distances};
+}
+
+TransposedNeighbors transpose_neighbors(const at::Tensor& neighbors_index, const at::Tensor& neighbors_row_splits,
+                                        int64_t num_points) {
+  static auto handle = op<std::tuple<at::Tensor, at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, int64_t)>(
+      "dmcf::transpose_neighbors");
+  auto [index, splits, edge_of] = handle.call(neighbors_index, neighbors_row_splits, num_points);
+  return {index, splits, edge_of};
 }
 
 at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride) {

@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "cpu/csr_transpose.h"
 #include "impl/filter_coordinates.h"
 
 namespace dmcf::cpu {
@@ -303,18 +304,11 @@ template <typename Index>
 InvertedLists invert(const EdgeList<Index>& list, int64_t num_sources) {
   InvertedLists inv;
   const int64_t num_edges = list.splits[list.rows];
-  inv.splits.assign(num_sources + 1, 0);
-  for (int64_t e = 0; e < num_edges; ++e) ++inv.splits[list.src[e] + 1];
-  for (int64_t j = 0; j < num_sources; ++j) inv.splits[j + 1] += inv.splits[j];
-  std::vector<int64_t> cursor(inv.splits.begin(), inv.splits.end() - 1);
+  inv.splits.resize(num_sources + 1);
   inv.src.resize(num_edges);
   inv.edge_id.resize(num_edges);
-  for (int64_t r = 0; r < list.rows; ++r)
-    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
-      const int64_t pos = cursor[list.src[e]]++;
-      inv.src[pos] = r;
-      inv.edge_id[pos] = list.id(e);
-    }
+  transpose_csr(list.rows, list.splits, list.src, list.edge_id, num_sources, inv.splits.data(), inv.src.data(),
+                inv.edge_id.data());
   return inv;
 }
 

@@ -194,8 +194,11 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
       for (size_t sp = 0; sp < in_channels.size(); ++sp) {
         const std::string name = "conv" + std::to_string(l) + "_" + std::to_string(sp) + "to" + std::to_string(s);
         if (!searched[sp][s]) {
-          w.line(nb(sp, s) + " = self.neighbors(" + p(sp) + ", " + p(s) + ", " +
-                 num(o.particle_radii[std::max(s, sp)]) + ", \"poly6\", False)");
+          const std::string radius = num(o.particle_radii[std::max(s, sp)]);
+          w.line(nb(sp, s) + " = " +
+                 (searched[s][sp] ? "self.reversed_neighbors(" + nb(s, sp) + ", " + p(sp) + ", " + p(s) + ", " + radius
+                                  : "self.neighbors(" + p(sp) + ", " + p(s) + ", " + radius + ", \"poly6\", False") +
+                 ")");
           w.line(cr(sp, s) + " = " + w.corners(name, p(sp), p(s), nb(sp, s)));
           searched[sp][s] = true;
         }
@@ -242,7 +245,8 @@ void write_output(ForwardWriter& w, const DmcfImpl& model, const std::string& tr
   w.line("return x_out[:, :" + d + "], ((x_out - self.to3(pos)) / " + num(o.dt) + ")[:, :" + d + "]");
 }
 
-// [..., dim] -> [..., 3]; the windows of modules/neighbors.cpp; the rotation of models/dmcf.cpp.
+// [..., dim] -> [..., 3]; the windows and the transposed lists of modules/neighbors.cpp; the rotation of
+// models/dmcf.cpp.
 const char* const kHelpers = R"(
 def to3(self, t: Tensor) -> Tensor:
     # [..., dim] -> [..., 3] with zeros for the missing axes
@@ -283,6 +287,15 @@ def neighbors(self, points: Tensor, queries: Tensor, radius: float, window: str,
     if window == "poly6":
         return index, row_splits, torch.clamp(torch.pow(1 - q, 3), 0, 1)
     return index, row_splits, 1 - 2 * torch.sqrt(q) + q
+
+def reversed_neighbors(self, nb: Tuple[Tensor, Tensor, Tensor], points: Tensor, queries: Tensor,
+                       radius: float) -> Tuple[Tensor, Tensor, Tensor]:
+    # self.neighbors(points, queries, radius, "poly6", False) from nb, the lists of the opposite direction:
+    # on the CPU its edges regrouped (transpose_neighbors has no GPU kernel), elsewhere a second search
+    if queries.device.type == "cpu":
+        index, row_splits, edge_of = dmcf.transpose_neighbors(nb[0], nb[1], queries.size(0))
+        return index, row_splits, nb[2].index_select(0, edge_of)
+    return self.neighbors(points, queries, radius, "poly6", False)
 )";
 
 // query_points: particles, as models/dmcf.cpp particle_query_points computes them.

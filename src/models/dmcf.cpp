@@ -171,14 +171,19 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
     points.push_back(o.query_points == DmcfOptions::QueryPoints::Voxel
                          ? ops::query_points(P, o.voxel_size, o.strides[s])
                          : particle_query_points(P, o.voxel_size, o.strides[s]));
-  // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once, and
-  // compute its interpolation corners once for every layer between the two scales (all trunk convolutions
-  // share the kernel and its settings).
+  // The pair (s', s) fixes both point sets and the radius particle_radii[max(s, s')]: search each once (the
+  // pair (s, s') has the same edges: on the CPU its list is transposed instead), and compute its
+  // interpolation corners once for every layer between the two scales (all trunk convolutions share the
+  // kernel and its settings).
   std::map<std::pair<size_t, size_t>, NeighborList> lists;
   const auto neighbors = [&](size_t sp, size_t s, const ContinuousConv& conv) -> const NeighborList& {
     auto it = lists.find({sp, s});
     if (it == lists.end()) {
-      NeighborList list = find_neighbors(points[sp], points[s], o.particle_radii[std::max(s, sp)], Window::Poly6, false);
+      const auto reverse = lists.find({s, sp});
+      NeighborList list =
+          reverse != lists.end() && P.is_cpu()
+              ? transposed(reverse->second, points[s].size(0))
+              : find_neighbors(points[sp], points[s], o.particle_radii[std::max(s, sp)], Window::Poly6, false);
       conv->add_corners(list, points[sp], points[s]);
       it = lists.emplace(std::make_pair(sp, s), std::move(list)).first;
     }

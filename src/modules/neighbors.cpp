@@ -34,4 +34,14 @@ NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries,
   return list;
 }
 
+NeighborList transposed(const NeighborList& list, int64_t num_points) {
+  at::NoGradGuard no_grad;
+  const auto t = ops::transpose_neighbors(list.index, list.row_splits, num_points);
+  NeighborList out;
+  out.index = t.index;
+  out.row_splits = t.row_splits;
+  out.importance = list.importance.numel() ? list.importance.index_select(0, t.edge_of) : list.importance;
+  return out;
+}
+
 }  // namespace dmcf

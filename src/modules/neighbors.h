@@ -26,6 +26,11 @@ struct NeighborList {
 NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries, double radius, Window window,
                             bool ignore_query_points);
 
+// The list of the opposite direction (queries and points swapped, same radius and window) from `list`, whose
+// sources are num_points points: the same edges and importances without a second search (CPU tensors; no
+// corners). Equal to find_neighbors with the arguments swapped (ignore_query_points false).
+NeighborList transposed(const NeighborList& list, int64_t num_points);
+
 // The window applied to squared distances (no gradient flows through it).
 at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window);
 

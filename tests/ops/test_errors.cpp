@@ -208,13 +208,20 @@ TEST_CASE("ascc rejects malformed arguments", "[ops]") {
   }
 }
 
-TEST_CASE("radius_search and query_points reject malformed arguments", "[ops]") {
+TEST_CASE("radius_search, transpose_neighbors and query_points reject malformed arguments", "[ops]") {
   const at::Tensor pts = at::rand({10, 3}), qs = at::rand({4, 3});
   DMCF_REQUIRE_ERROR(dmcf::ops::radius_search(at::rand({10, 2}), qs, 0.1), "points");
   DMCF_REQUIRE_ERROR(dmcf::ops::radius_search(at::rand({10}), qs, 0.1), "points");
   DMCF_REQUIRE_ERROR(dmcf::ops::radius_search(pts, at::rand({4, 4}), 0.1), "queries");
   DMCF_REQUIRE_ERROR(dmcf::ops::radius_search(pts, qs, -0.1), "radius");
   REQUIRE_THROWS_AS(dmcf::ops::radius_search(pts, qs.to(at::kDouble), 0.1), c10::Error);
+  const auto nb = dmcf::ops::radius_search(pts, qs, 0.5);
+  DMCF_REQUIRE_ERROR(dmcf::ops::transpose_neighbors(nb.index, nb.row_splits, 3), "neighbors_index");
+  DMCF_REQUIRE_ERROR(dmcf::ops::transpose_neighbors(nb.index.to(at::kFloat), nb.row_splits, 10), "neighbors_index");
+  DMCF_REQUIRE_ERROR(dmcf::ops::transpose_neighbors(nb.index, nb.row_splits + 1, 10), "neighbors_row_splits");
+  DMCF_REQUIRE_ERROR(dmcf::ops::transpose_neighbors(nb.index, nb.row_splits.view({1, -1}), 10),
+                     "neighbors_row_splits");
+  DMCF_REQUIRE_ERROR(dmcf::ops::transpose_neighbors(nb.index, nb.row_splits, -1), "num_points");
   DMCF_REQUIRE_ERROR(dmcf::ops::query_points(at::rand({10, 2}), {0.1, 0.1, 0.1}, 2), "positions");
   DMCF_REQUIRE_ERROR(dmcf::ops::query_points(pts, {0.1, 0.1}, 2), "voxel_size");
   DMCF_REQUIRE_ERROR(dmcf::ops::query_points(pts, {0.1, -0.1, 0.1}, 2), "voxel_size");

@@ -196,6 +196,43 @@ TEST_CASE("radius_search - empty inputs and a radius covering everything", "[ops
   }
 }
 
+// transpose_neighbors of the lists of queries among points against the search with the two swapped: the
+// same lists exactly, and the distances carried over by edge_of equal the swapped search's.
+void check_transpose(const at::Tensor& points, const at::Tensor& queries, double radius) {
+  const auto a = dmcf::ops::radius_search(points, queries, radius);
+  const auto b = dmcf::ops::radius_search(queries, points, radius);
+  INFO("points " << points.size(0) << ", queries " << queries.size(0) << ", radius " << radius << ", "
+                 << a.index.size(0) << " pairs");
+  for (const at::ScalarType index_type : {at::kInt, at::kLong}) {
+    const auto t = dmcf::ops::transpose_neighbors(a.index.to(index_type), a.row_splits, points.size(0));
+    CHECK(t.index.scalar_type() == index_type);
+    CHECK(t.edge_of.scalar_type() == at::kLong);
+    CHECK(at::equal(t.row_splits, b.row_splits));
+    CHECK(at::equal(t.index.to(at::kInt), b.index));
+    CHECK(at::equal(a.distances.index_select(0, t.edge_of), b.distances));
+  }
+  // Twice: the original lists; edge_of of the round trip is the identity.
+  const auto t = dmcf::ops::transpose_neighbors(a.index, a.row_splits, points.size(0));
+  const auto back = dmcf::ops::transpose_neighbors(t.index, t.row_splits, queries.size(0));
+  CHECK(at::equal(back.index, a.index));
+  CHECK(at::equal(back.row_splits, a.row_splits));
+  CHECK(at::equal(t.edge_of.index_select(0, back.edge_of), at::arange(a.index.size(0))));
+}
+
+TEST_CASE("transpose_neighbors equals the search with points and queries swapped", "[ops]") {
+  at::manual_seed(57);
+  at::Tensor pts = at::rand({80, 3}), qs = at::rand({30, 3});
+  pts[0].fill_(5);  // a point that no query lists: an empty transposed row
+  qs[0].fill_(-5);  // a query without neighbours
+  for (double r : {0.05, 0.2, 0.5}) check_transpose(pts, qs, r);
+  check_transpose(pts.to(at::kDouble), qs.to(at::kDouble), 0.3);
+  check_transpose(pts, pts, 0.2);
+  // No edges at all.
+  const auto t = dmcf::ops::transpose_neighbors(at::empty({0}, at::kInt), at::zeros({4}, at::kLong), 6);
+  CHECK(t.index.numel() == 0);
+  CHECK(at::equal(t.row_splits, at::zeros({7}, at::kLong)));
+}
+
 TEST_CASE("query_points match the naive voxel lattice - 3D", "[ops]") {
   at::manual_seed(61);
   const at::Tensor pos = 0.3 + 0.5 * at::rand({40, 3});

@@ -153,6 +153,7 @@ def main():
         "ascc": ["filters", "positions", "extents", "features", "neighbors_index", "neighbors_importance",
                  "neighbors_row_splits", "align_corners", "coordinate_mapping", "interpolation"],
         "radius_search": ["points", "queries", "radius", "ignore_query_point", "return_distances"],
+        "transpose_neighbors": ["neighbors_index", "neighbors_row_splits", "num_points"],
         "query_points": ["positions", "voxel_size", "stride"],
     }
     for name, args in expect.items():
@@ -180,6 +181,12 @@ def main():
     ri2, rs2, _ = brute_force(pts.numpy(), pts.numpy(), 0.3, True)
     check(np.array_equal(splits2.numpy(), rs2) and np.array_equal(idx2.numpy(), ri2),
           "radius_search ignore_query_point")
+    # transpose_neighbors: the lists of the swapped search, the distances following through edge_of
+    t_idx, t_splits, edge_of = ops.transpose_neighbors(idx, splits, num_points=pts.shape[0])
+    ti, ts, td = brute_force(qs.numpy(), pts.numpy(), 0.3, False)
+    check(t_idx.dtype == torch.int32 and edge_of.dtype == torch.int64, "transpose_neighbors dtypes int32 / int64")
+    check(np.array_equal(t_splits.numpy(), ts) and np.array_equal(t_idx.numpy(), ti), "transpose_neighbors lists")
+    check(close(dist.index_select(0, edge_of).numpy(), td, 1e-5), "transpose_neighbors edge_of")
 
     # ---- cconv: defaults, one numeric case, autograd -----------------------------------------------------
     filters = torch.randn(3, 4, 4, 2, 5, dtype=torch.float64)

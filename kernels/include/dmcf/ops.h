@@ -65,6 +65,17 @@ struct Neighbors {
 Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, double radius,
                         bool ignore_query_point = false, bool return_distances = true);
 
+// The lists radius_search returns with points and queries swapped (same radius): for each of the num_points
+// points, the queries that list it, ascending; edge_of [E] int64: the input edge of each transposed edge, so
+// that per-edge values follow by index_select (radius_search's distances exactly). CPU tensors only.
+struct TransposedNeighbors {
+  at::Tensor index;       // [E], the dtype of neighbors_index
+  at::Tensor row_splits;  // [num_points + 1] int64
+  at::Tensor edge_of;     // [E] int64
+};
+TransposedNeighbors transpose_neighbors(const at::Tensor& neighbors_index, const at::Tensor& neighbors_row_splits,
+                                        int64_t num_points);
+
 // Voxel-lattice query points of one scale (cconv.md 5).
 at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride);
 
