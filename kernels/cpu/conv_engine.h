@@ -449,18 +449,21 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
   return 2 * sources * int64_t(cells) < std::min(live, rows * int64_t(cells));
 }
 
-// apply() with source features, in multiply-adds: the im2col fills cin values per live corner and
-// multiplies at most one [cin, cout] filter per touched (row, cell) pair; transform-first multiplies every
-// (source, cell) and then gathers cout values per live corner from rows of H [sources, cells, cout] in
-// random order. Measured on DMCF's coarse-to-fine convolutions (2 cores, AMD EPYC): a gathered value costs
-// about as much as 4 multiply-adds while H stays in cache (2.5 MB) and 24 once it does not (33 MB), which
-// makes the im2col faster for all of them (e.g. 14 against 33 ms, 15k rows from 4k sources, 16 -> 32).
+// apply() with source features (pairs: ascc's f_i + f_j), in multiply-adds: the im2col fills cin values per
+// live corner (reading two with pairs) and multiplies at most one [cin, cout] filter per touched (row, cell)
+// pair, a GEMM too narrow to run at full rate below 8 output columns (priced as 8); transform-first
+// multiplies every (source, cell) and then gathers cout values per live corner from rows of H [sources,
+// cells, cout] in random order (with pairs, also the row's own, which stays in cache). Measured on DMCF's
+// convolutions (2 cores, AMD EPYC): a gathered value costs about as much as 4 multiply-adds while H stays in
+// cache (2.5 MB) and 24 once it does not (33 MB), which makes the im2col faster for coarse-to-fine
+// convolutions (e.g. 14 against 33 ms, 15k rows from 4k sources, 16 -> 32), and transform-first faster for
+// ascc with 2 or 3 outputs (2D 15k points 32 -> 2: 5.1 against 7.0 ms; 3D kernel 6^3 32 -> 3: 11 against 20).
 template <typename T>
-bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells, int cin, int cout) {
-  const double pairs = std::min(double(live), double(rows) * cells);
-  const double im2col = double(live) * cin + pairs * cin * cout;
+bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells, int cin, int cout, bool pairs) {
+  const double touched = std::min(double(live), double(rows) * cells);
+  const double im2col = double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8);
   const double h_bytes = double(sources) * cells * cout * sizeof(T);
-  const double per_gathered = h_bytes <= double(4 << 20) ? 4 : 24;
+  const double per_gathered = (h_bytes <= double(4 << 20) ? 4 : 24) + (pairs ? 1 : 0);
   const double transform = double(sources) * cells * cin * cout + double(live) * cout * per_gathered;
   return transform < im2col;
 }
@@ -475,7 +478,8 @@ int64_t block_rows(bool dense, int cells, int channels) {
 }
 
 // apply() for source features by transforming first: H[j, k] = filters[k]^T src[j] for every source j and
-// cell k (one GEMM per chunk of sources), then out[r] += sum of weight * H[src(e), cell] along the edges.
+// cell k (one GEMM per chunk of sources), then out[r] += sum of weight * H[src(e), cell] along the edges
+// (pairs, where rows are the sources: weight * (H[src(e), cell] + H[r, cell])).
 template <typename T, typename Index>
 void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
                            int cells, const T* filters, int cout, T* out) {
@@ -498,15 +502,22 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
         Eigen::Map<const Mat>(f.src + j0 * C, n, C) * Eigen::Map<const Mat>(wide.data(), C, width);
   }
   const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
+  const bool pairs = f.mode == FeatureMode::Sum;
 #pragma omp parallel for schedule(dynamic, 64) if (blocks > 1)
   for (int64_t r = 0; r < list.rows; ++r) {
     T* o = out + r * cout;
+    const T* hr = h.data() + r * width;
     for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
       const int64_t id = list.id(e) * per;
       const T* hj = h.data() + int64_t(list.src[e]) * width;
       for (int k = 0; k < per; ++k) {
         const T w = corners.weight[id + k];
-        if (w != T(0)) axpy(cout, w, hj + int64_t(corners.cell[id + k]) * cout, o);
+        if (w == T(0)) continue;
+        const int64_t at = int64_t(corners.cell[id + k]) * cout;
+        if (pairs)
+          axpy2(cout, w, hj + at, hr + at, o);
+        else
+          axpy(cout, w, hj + at, o);
       }
     }
   }
@@ -529,8 +540,10 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int C = f.channels;
   if (list.rows == 0 || C == 0 || cout == 0) return;
   const int64_t live = detail::live_corners(corners);
-  if (f.mode == FeatureMode::Source &&
-      detail::prefer_transform_first<T>(live, list.rows, f.sources, cells, C, cout))
+  // Pair features (ascc) transform once when rows and sources are one point set: H then serves both ends.
+  const bool pairs = f.mode == FeatureMode::Sum;
+  const bool transformable = f.mode == FeatureMode::Source || (pairs && f.row == f.src && f.sources == list.rows);
+  if (transformable && detail::prefer_transform_first<T>(live, list.rows, f.sources, cells, C, cout, pairs))
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);

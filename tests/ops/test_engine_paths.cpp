@@ -1,7 +1,7 @@
 // The CPU engine picks, per call, between a dense im2col, a sparse per-cell im2col and transform-first
 // (every source times every kernel cell, then a gather along the edges). Cross-scale pairs in both
-// directions drive the choice to each strategy; all must agree with the naive reference, forward and
-// gradients, in float64.
+// directions and ascc with narrow and wide outputs drive the choice to each strategy; all must agree with
+// the naive reference, forward and gradients, in float64.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
@@ -43,7 +43,43 @@ void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double rad
   CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
 }
 
+// ascc (pair features f_i + f_j) against the naive reference, output and both gradients.
+void check_ascc(const at::Tensor& pos, double radius, const std::vector<int64_t>& ks, int64_t cin, int64_t cout) {
+  const auto nb = dmcf::ops::radius_search(pos, pos, radius, true, true);
+  INFO(pos.size(0) << " points, " << nb.index.numel() << " edges, " << cin << " -> " << cout);
+  REQUIRE(nb.index.numel() > 0);
+  const at::Tensor window = dmcf::naive::window_peak(nb.distances / (radius * radius));
+  const at::Tensor extents = at::full({1, 1}, 2 * radius, f64());
+  at::manual_seed(4);
+  const at::Tensor filters = at::randn({ks[0], ks[1], ks[2], cin, cout}, f64());
+  const at::Tensor feats = at::randn({pos.size(0), cin}, f64());
+  const at::Tensor probe = at::randn({pos.size(0), cout}, f64());
+  at::Tensor outs[2], grads[2][2];
+  for (int impl = 0; impl < 2; ++impl) {
+    const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
+    const auto op = impl == 0 ? dmcf::ops::ascc : dmcf::naive::naive_ascc;
+    const at::Tensor out = op(w, pos, extents, f, nb.index, window, nb.row_splits, true,
+                              "ball_to_cube_volume_preserving", "linear");
+    (out * probe).sum().backward();
+    outs[impl] = out.detach();
+    grads[impl][0] = w.grad();
+    grads[impl][1] = f.grad();
+  }
+  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
+  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
+  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+}
+
 }  // namespace
+
+TEST_CASE("engine strategies: ascc with narrow outputs (transform-first) and wide ones (im2col)", "[ops]") {
+  at::manual_seed(62);
+  const at::Tensor pos2 = random_points(2000, 2), pos3 = random_points(800, 3);
+  check_ascc(pos2, 0.06, {1, 8, 8}, 16, 2);
+  check_ascc(pos2, 0.06, {1, 8, 8}, 8, 16);
+  check_ascc(pos3, 0.25, {4, 4, 4}, 8, 3);
+  check_ascc(pos3, 0.25, {4, 4, 4}, 4, 16);
+}
 
 TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions match the naive reference", "[ops]") {
   at::manual_seed(61);
