@@ -146,8 +146,9 @@ Neighbors radius_search(const at::Tensor& points, const at::Tensor& queries, dou
 
 TransposedNeighbors transpose_neighbors(const at::Tensor& neighbors_index, const at::Tensor& neighbors_row_splits,
                                         int64_t num_points) {
-  static auto handle = op<std::tuple<at::Tensor, at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, int64_t)>(
-      "dmcf::transpose_neighbors");
+  static auto handle =
+      op<std::tuple<at::Tensor, at::Tensor, at::Tensor>(const at::Tensor&, const at::Tensor&, int64_t)>(
+          "dmcf::transpose_neighbors");
   auto [index, splits, edge_of] = handle.call(neighbors_index, neighbors_row_splits, num_points);
   return {index, splits, edge_of};
 }
