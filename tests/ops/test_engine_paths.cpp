@@ -12,6 +12,24 @@ using namespace dmcf::test;
 
 namespace {
 
+// The operator (run(false, w, f)) against the naive reference (run(true, w, f)) in float64: outputs and the
+// gradients of sum(out * probe) for the filters w and the features f.
+template <typename Run>
+void check_against_naive(const at::Tensor& filters, const at::Tensor& feats, const at::Tensor& probe, Run&& run) {
+  at::Tensor outs[2], grads[2][2];
+  for (int naive = 0; naive < 2; ++naive) {
+    const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
+    const at::Tensor out = run(naive == 1, w, f);
+    (out * probe).sum().backward();
+    outs[naive] = out.detach();
+    grads[naive][0] = w.grad();
+    grads[naive][1] = f.grad();
+  }
+  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
+  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
+  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+}
+
 void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks,
                 int64_t cin = 3, int64_t cout = 4) {
   const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, radius, false, true);
@@ -24,26 +42,15 @@ void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double rad
   const at::Tensor filters = at::randn({ks[0], ks[1], ks[2], cin, cout}, f64());
   const at::Tensor feats = at::randn({inp_pos.size(0), cin}, f64());
   const at::Tensor probe = at::randn({out_pos.size(0), cout}, f64());
-  at::Tensor grads[2][2];
-  at::Tensor outs[2];
-  for (int impl = 0; impl < 2; ++impl) {
-    const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
-    const at::Tensor out =
-        impl == 0 ? dmcf::ops::cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance, nb.row_splits,
-                                     true, "ball_to_cube_volume_preserving", false, "linear")
-                  : dmcf::naive::naive_cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance,
-                                             nb.row_splits, true, "ball_to_cube_volume_preserving", false, "linear");
-    (out * probe).sum().backward();
-    outs[impl] = out.detach();
-    grads[impl][0] = w.grad();
-    grads[impl][1] = f.grad();
-  }
-  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
-  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
-  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+  check_against_naive(filters, feats, probe, [&](bool naive, const at::Tensor& w, const at::Tensor& f) {
+    return naive ? dmcf::naive::naive_cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance,
+                                            nb.row_splits, true, "ball_to_cube_volume_preserving", false, "linear")
+                 : dmcf::ops::cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance, nb.row_splits,
+                                    true, "ball_to_cube_volume_preserving", false, "linear");
+  });
 }
 
-// ascc (pair features f_i + f_j) against the naive reference, output and both gradients.
+// ascc (pair features f_i + f_j).
 void check_ascc(const at::Tensor& pos, double radius, const std::vector<int64_t>& ks, int64_t cin, int64_t cout) {
   const auto nb = dmcf::ops::radius_search(pos, pos, radius, true, true);
   INFO(pos.size(0) << " points, " << nb.index.numel() << " edges, " << cin << " -> " << cout);
@@ -54,20 +61,10 @@ void check_ascc(const at::Tensor& pos, double radius, const std::vector<int64_t>
   const at::Tensor filters = at::randn({ks[0], ks[1], ks[2], cin, cout}, f64());
   const at::Tensor feats = at::randn({pos.size(0), cin}, f64());
   const at::Tensor probe = at::randn({pos.size(0), cout}, f64());
-  at::Tensor outs[2], grads[2][2];
-  for (int impl = 0; impl < 2; ++impl) {
-    const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
-    const auto op = impl == 0 ? dmcf::ops::ascc : dmcf::naive::naive_ascc;
-    const at::Tensor out = op(w, pos, extents, f, nb.index, window, nb.row_splits, true,
-                              "ball_to_cube_volume_preserving", "linear");
-    (out * probe).sum().backward();
-    outs[impl] = out.detach();
-    grads[impl][0] = w.grad();
-    grads[impl][1] = f.grad();
-  }
-  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
-  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
-  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+  check_against_naive(filters, feats, probe, [&](bool naive, const at::Tensor& w, const at::Tensor& f) {
+    const auto op = naive ? dmcf::naive::naive_ascc : dmcf::ops::ascc;
+    return op(w, pos, extents, f, nb.index, window, nb.row_splits, true, "ball_to_cube_volume_preserving", "linear");
+  });
 }
 
 }  // namespace
