@@ -26,8 +26,17 @@ namespace {
 
 }  // namespace
 
-Mp4Writer::Mp4Writer(const std::string& path, int width, int height, double fps)
-    : path_(path), width_(width), height_(height) {
+Mp4Writer::Mp4Writer(const std::string& path, int width, int height, double fps) : path_(path) {
+  try {
+    open(width, height, fps);
+  } catch (...) {
+    release();  // the destructor does not run for a constructor that throws
+    throw;
+  }
+}
+
+void Mp4Writer::open(int width, int height, double fps) {
+  const std::string& path = path_;
   if (width % 2 || height % 2)
     fail(path, "MP4 (yuv420p) needs an even width and height, found " + std::to_string(width) + "x" +
                    std::to_string(height));
@@ -68,14 +77,18 @@ Mp4Writer::Mp4Writer(const std::string& path, int width, int height, double fps)
   if ((err = avformat_write_header(format_, nullptr)) < 0) fail(path, "cannot write the MP4 header", err);
 }
 
-Mp4Writer::~Mp4Writer() {
+Mp4Writer::~Mp4Writer() { release(); }
+
+void Mp4Writer::release() {
   sws_freeContext(sws_);
+  sws_ = nullptr;
   av_packet_free(&packet_);
   av_frame_free(&frame_);
   avcodec_free_context(&codec_);
   if (format_) {
     if (format_->pb) avio_closep(&format_->pb);
     avformat_free_context(format_);
+    format_ = nullptr;
   }
 }
 
@@ -84,7 +97,7 @@ void Mp4Writer::add_frame(const unsigned char* pixels, int stride) {
   if (err < 0) fail(path_, "cannot reuse the video frame", err);
   const uint8_t* src[1] = {pixels};
   const int src_stride[1] = {stride};
-  sws_scale(sws_, src, src_stride, 0, height_, frame_->data, frame_->linesize);
+  sws_scale(sws_, src, src_stride, 0, frame_->height, frame_->data, frame_->linesize);
   frame_->pts = next_pts_++;
   encode(frame_);
 }

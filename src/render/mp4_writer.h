@@ -27,9 +27,10 @@ class Mp4Writer : public AnimationWriter {
   void close() override;
 
  private:
+  void open(int width, int height, double fps);
+  void release();                     // frees whatever open() allocated
   void encode(const AVFrame* frame);  // null: flush the encoder
   std::string path_;
-  int width_, height_;
   long next_pts_ = 0;
   AVFormatContext* format_ = nullptr;
   AVCodecContext* codec_ = nullptr;
