@@ -74,6 +74,7 @@ TEST_CASE("engine strategies: ascc with narrow outputs (transform-first) and wid
   const at::Tensor pos2 = random_points(2000, 2), pos3 = random_points(800, 3);
   check_ascc(pos2, 0.06, {1, 8, 8}, 16, 2);
   check_ascc(pos2, 0.06, {1, 8, 8}, 8, 16);
+  check_ascc(pos2, 0.06, {1, 8, 8}, 5, 16);  // a width the fill has no fixed-size loop for
   check_ascc(pos3, 0.25, {4, 4, 4}, 8, 3);
   check_ascc(pos3, 0.25, {4, 4, 4}, 4, 16);
 }
@@ -87,6 +88,7 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   // Few rows, many sources: dense forward; transform-first feature gradient, by-source filter gradient.
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
+  check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 8);  // the same with widths the fill has fixed-size loops for
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4});
