@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cpu/csr_transpose.h"
+#include "cpu/tiled_gemm.h"
 #include "impl/filter_coordinates.h"
 
 namespace dmcf::cpu {
@@ -508,7 +509,6 @@ int64_t block_rows(bool dense, int cells, int channels) {
 template <typename T, typename Index>
 void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
                            int cells, const T* filters, int cout, T* out) {
-  using Mat = RowMajor<T>;
   const int C = f.channels, per = corners.per_edge;
   const int64_t width = int64_t(cells) * cout;
   // filters [cells, C, cout] -> [C, cells * cout], the right-hand side of the transform.
@@ -523,8 +523,7 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
 #pragma omp parallel for schedule(static) if (chunks > 1)
   for (int64_t chunk = 0; chunk < chunks; ++chunk) {
     const int64_t j0 = chunk * kSources, n = std::min(kSources, f.sources - j0);
-    Eigen::Map<Mat>(&h[j0 * width], n, width).noalias() =
-        Eigen::Map<const Mat>(f.src + j0 * C, n, C) * Eigen::Map<const Mat>(wide.data(), C, width);
+    gemm<T>(n, width, C, f.src + j0 * C, C, wide.data(), &h[j0 * width], false);
   }
   const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
   const bool pairs = f.mode == FeatureMode::Sum;
@@ -583,17 +582,16 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       detail::build_block(list, corners, f, cells, dense, first, count, b);
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
-        o.noalias() += Eigen::Map<const Mat>(b.a.data(), count, int64_t(cells) * C) *
-                       Eigen::Map<const Mat>(filters, int64_t(cells) * C, cout);
+        const int64_t k = int64_t(cells) * C;
+        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, true);
         continue;
       }
       for (int k = 0; k < cells; ++k) {
         const int32_t s0 = b.cell_start[k], m = b.cell_start[k + 1] - s0;
         if (m == 0) continue;
         tmp.resize(int64_t(m) * cout);
+        gemm<T>(m, cout, C, b.a.data() + int64_t(s0) * C, C, filters + int64_t(k) * C * cout, tmp.data(), false);
         Eigen::Map<Mat> t(tmp.data(), m, cout);
-        t.noalias() = Eigen::Map<const Mat>(b.a.data() + int64_t(s0) * C, m, C) *
-                      Eigen::Map<const Mat>(filters + int64_t(k) * C * cout, C, cout);
         for (int32_t i = 0; i < m; ++i) o.row(b.slot_row[s0 + i]) += t.row(i);
       }
     }

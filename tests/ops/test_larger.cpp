@@ -1,6 +1,7 @@
 // Larger (but still sub-second) problems: many output rows and channels (several blocks of rows, several
 // threads), sparse and dense neighbourhoods, both neighbour search regimes (compact and spread-out point
-// sets), non-contiguous inputs and broadcast gradients. All against the naive reference.
+// sets), output widths of the CPU engine's register-tiled GEMM, non-contiguous inputs and broadcast gradients.
+// All against the naive reference.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 
@@ -83,6 +84,9 @@ const std::vector<Big> kBig = {
     {{4, 4, 4}, 500, 200, 32, 16, 0.35},  // 3D, ~80 neighbours
     {{6, 6, 6}, 300, 150, 5, 3, 0.15},    // many cells, few neighbours
     {{3, 3, 3}, 200, 700, 1, 1, 0.2},     // one channel in and out, many rows
+    // float32 with AVX-512: register tiles of 8 rows x 32 columns and 16 x 16, rows not a multiple of either
+    {{1, 8, 8}, 400, 301, 16, 32, 0.3},
+    {{4, 4, 4}, 300, 203, 8, 48, 0.35},  // a 32-column and a 16-column panel
 };
 
 }  // namespace
