@@ -503,13 +503,57 @@ int64_t block_rows(bool dense, int cells, int channels) {
   return std::clamp<int64_t>((256 << 10) / row_bytes, 8, 256);
 }
 
+// out[r] += sum along the edges of row r: weight * H[src(e), cell] (pairs: weight * (H[src(e), cell] +
+// H[r, cell])), H = [sources, cells, cout]. kOut > 0 fixes cout at compile time (as scatter_row's kC): the
+// row's sum then stays in registers.
+template <int kOut, bool kPairs, typename T, typename Index>
+void gather_rows(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* h, int cells, int cout_any,
+                 T* out) {
+  const int cout = kOut > 0 ? kOut : cout_any, per = corners.per_edge;
+  const int64_t width = int64_t(cells) * cout;
+  const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
+#pragma omp parallel for schedule(dynamic, 64) if (blocks > 1)
+  for (int64_t r = 0; r < list.rows; ++r) {
+    constexpr int kSum = kOut > 0 ? kOut : 1;
+    alignas(64) T sum[kSum] = {};
+    T* o = kOut > 0 ? sum : out + r * cout;
+    const T* hr = h + r * width;
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t id = list.id(e) * per;
+      const T* hj = h + int64_t(list.src[e]) * width;
+      for (int k = 0; k < per; ++k) {
+        const T w = corners.weight[id + k];
+        if (w == T(0)) continue;
+        const int64_t at = int64_t(corners.cell[id + k]) * cout;
+#pragma omp simd
+        for (int c = 0; c < cout; ++c) o[c] += w * (kPairs ? hj[at + c] + hr[at + c] : hj[at + c]);
+      }
+    }
+    if constexpr (kOut > 0)
+      for (int c = 0; c < kOut; ++c) out[r * kOut + c] += sum[c];
+  }
+}
+
+template <bool kPairs, typename T, typename Index>
+void gather_rows(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* h, int cells, int cout,
+                 T* out) {
+  switch (cout) {
+    case 2: return gather_rows<2, kPairs>(list, corners, h, cells, cout, out);
+    case 3: return gather_rows<3, kPairs>(list, corners, h, cells, cout, out);
+    case 4: return gather_rows<4, kPairs>(list, corners, h, cells, cout, out);
+    case 8: return gather_rows<8, kPairs>(list, corners, h, cells, cout, out);
+    case 16: return gather_rows<16, kPairs>(list, corners, h, cells, cout, out);
+    case 32: return gather_rows<32, kPairs>(list, corners, h, cells, cout, out);
+    default: return gather_rows<0, kPairs>(list, corners, h, cells, cout, out);
+  }
+}
+
 // apply() for source features by transforming first: H[j, k] = filters[k]^T src[j] for every source j and
-// cell k (one GEMM per chunk of sources), then out[r] += sum of weight * H[src(e), cell] along the edges
-// (pairs, where rows are the sources: weight * (H[src(e), cell] + H[r, cell])).
+// cell k (one GEMM per chunk of sources), then the gather along the edges (pairs: rows are the sources).
 template <typename T, typename Index>
 void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
                            int cells, const T* filters, int cout, T* out) {
-  const int C = f.channels, per = corners.per_edge;
+  const int C = f.channels;
   const int64_t width = int64_t(cells) * cout;
   // filters [cells, C, cout] -> [C, cells * cout], the right-hand side of the transform.
   std::vector<T> wide(int64_t(C) * width);
@@ -525,26 +569,10 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
     const int64_t j0 = chunk * kSources, n = std::min(kSources, f.sources - j0);
     gemm<T>(n, width, C, f.src + j0 * C, C, wide.data(), &h[j0 * width], false);
   }
-  const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
-  const bool pairs = f.mode == FeatureMode::Sum;
-#pragma omp parallel for schedule(dynamic, 64) if (blocks > 1)
-  for (int64_t r = 0; r < list.rows; ++r) {
-    T* o = out + r * cout;
-    const T* hr = h.data() + r * width;
-    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
-      const int64_t id = list.id(e) * per;
-      const T* hj = h.data() + int64_t(list.src[e]) * width;
-      for (int k = 0; k < per; ++k) {
-        const T w = corners.weight[id + k];
-        if (w == T(0)) continue;
-        const int64_t at = int64_t(corners.cell[id + k]) * cout;
-        if (pairs)
-          axpy2(cout, w, hj + at, hr + at, o);
-        else
-          axpy(cout, w, hj + at, o);
-      }
-    }
-  }
+  if (f.mode == FeatureMode::Sum)
+    gather_rows<true>(list, corners, h.data(), cells, cout, out);
+  else
+    gather_rows<false>(list, corners, h.data(), cells, cout, out);
 }
 
 }  // namespace detail
