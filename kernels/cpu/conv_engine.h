@@ -477,17 +477,19 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
 
 // apply() with source features (pairs: ascc's f_i + f_j), in multiply-adds: the im2col fills cin values per
 // live corner (reading two with pairs) and multiplies at most one [cin, cout] filter per touched (row, cell)
-// pair, a GEMM too narrow to run at full rate below 8 output columns (priced as 8); transform-first
-// multiplies every (source, cell) and then gathers cout values per live corner from rows of H [sources,
-// cells, cout] in random order (with pairs, also the row's own, which stays in cache). Measured on DMCF's
-// convolutions (2 cores, AMD EPYC): a gathered value costs about as much as 4 multiply-adds while H stays in
-// cache (2.5 MB) and 24 once it does not (33 MB), which makes the im2col faster for coarse-to-fine
-// convolutions (e.g. 14 against 33 ms, 15k rows from 4k sources, 16 -> 32), and transform-first faster for
-// ascc with 2 or 3 outputs (2D 15k points 32 -> 2: 5.1 against 7.0 ms; 3D kernel 6^3 32 -> 3: 11 against 20).
+// pair, a GEMM too narrow to run at full rate below 8 output columns (priced as 8) and 1.6x faster on the
+// register tiles (priced 0.6); transform-first multiplies every (source, cell) and then gathers cout values
+// per live corner from rows of H [sources, cells, cout] in random order (with pairs, also the row's own,
+// which stays in cache). Measured on DMCF's convolutions (2 cores, AMD EPYC): a gathered value costs about
+// as much as 4 multiply-adds of Eigen's GEMM while H stays in cache (2.4 MB) and 24 once it does not
+// (32 MB). So the im2col wins for coarse-to-fine convolutions (15k rows from 4k sources, 8 -> 32: 2.5
+// against 9.1 ms; from 289 sources, 4 -> 32: 1.6 against 2.3 ms), transform-first for ascc with 2 or 3
+// outputs (2D 15k points 32 -> 2: 4.9 against 5.9 ms; 3D kernel 6^3 32 -> 3: 11 against 20).
 template <typename T>
 bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells, int cin, int cout, bool pairs) {
   const double touched = std::min(double(live), double(rows) * cells);
-  const double im2col = double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8);
+  const double gemm_rate = tiled_gemm<T>(cout) ? 0.6 : 1;
+  const double im2col = double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8) * gemm_rate;
   const double h_bytes = double(sources) * cells * cout * sizeof(T);
   const double per_gathered = (h_bytes <= double(4 << 20) ? 4 : 24) + (pairs ? 1 : 0);
   const double transform = double(sources) * cells * cin * cout + double(live) * cout * per_gathered;

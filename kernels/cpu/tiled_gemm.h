@@ -64,12 +64,22 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
 
 }  // namespace detail
 
+// Whether gemm() runs an n-column product on the register tiles.
+template <typename T>
+constexpr bool tiled_gemm(int64_t n) {
+#if defined(__AVX512F__)
+  return std::is_same_v<T, float> && n % 16 == 0;
+#else
+  return false;
+#endif
+}
+
 // add: c += a * b; otherwise c = a * b.
 template <typename T>
 void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, T* c, bool add) {
 #if defined(__AVX512F__)
   if constexpr (std::is_same_v<T, float>) {
-    if (n % 16 == 0) {
+    if (tiled_gemm<T>(n)) {
       for (int64_t j = 0; j < n; j += 32)
         if (j + 32 <= n)
           detail::gemm_panel<2>(m, k, a, lda, b + j, n, c + j, add);
