@@ -628,6 +628,64 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   }
 }
 
+namespace detail {
+
+// The filter gradient without an im2col, for narrow outputs (below 8 columns: the im2col's GEMM would run
+// far below its rate) on rows that touch each cell about once: every live corner adds
+// (weight * feature(edge)) grad_out[r]^T to its cell. Costs live * C * cout multiply-adds against the
+// im2col's touched * C * 8 (priced as in prefer_transform_first). ascc 32 -> 2 on 15k random points, the
+// filter-gradient call with its corners: 1.8 and 2.3 against 4.2 and 5.9 ms (two same-run pairs).
+inline bool prefer_direct_filter_gradient(int64_t live, int64_t rows, int cells, int cout) {
+  return cout < 8 && double(live) * cout < std::min(double(live), double(rows) * cells) * 8;
+}
+
+template <typename T, typename Index>
+void filter_gradient_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                            int cells, const T* grad_out, int cout, T* grad_filters) {
+  const int C = f.channels, per = corners.per_edge;
+  const int64_t size = int64_t(cells) * C * cout;
+  std::vector<std::vector<T>> partial(omp_get_max_threads());  // [cells, cout, C]: C contiguous
+#pragma omp parallel if (list.rows > kSerialRows)
+  {
+    std::vector<T>& acc = partial[omp_get_thread_num()];
+    acc.assign(size, T(0));
+    std::vector<T> pair(C);
+#pragma omp for schedule(static)
+    for (int64_t r = 0; r < list.rows; ++r) {
+      const T* g = grad_out + r * cout;
+      const T* own = f.row ? f.row + r * C : nullptr;
+      for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+        const T* x = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
+        if (f.mode == FeatureMode::Sum) {
+#pragma omp simd
+          for (int c = 0; c < C; ++c) pair[c] = x[c] + own[c];
+          x = pair.data();
+        }
+        const int64_t id = list.id(e) * per;
+        for (int k = 0; k < per; ++k) {
+          const T w = corners.weight[id + k];
+          if (w == T(0)) continue;
+          T* a = acc.data() + int64_t(corners.cell[id + k]) * cout * C;
+          for (int o = 0; o < cout; ++o) {
+            const T wg = w * g[o];
+            T* ao = a + int64_t(o) * C;
+#pragma omp simd
+            for (int c = 0; c < C; ++c) ao[c] += wg * x[c];
+          }
+        }
+      }
+    }
+  }
+  for (const auto& acc : partial)  // in thread order
+    if (!acc.empty())
+      for (int k = 0; k < cells; ++k)
+        for (int o = 0; o < cout; ++o)
+          for (int c = 0; c < C; ++c)
+            grad_filters[(int64_t(k) * C + c) * cout + o] += acc[(int64_t(k) * cout + o) * C + c];
+}
+
+}  // namespace detail
+
 // grad_filters[cell, :, :] += sum over rows and edges: (weight * feature(edge)) grad_out[r]^T.
 // grad_out: [rows, cout]; grad_filters: [cells, C, cout]. Threads accumulate privately and are summed in
 // thread order, so results are deterministic for a given thread count.
@@ -638,7 +696,10 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
   const int C = f.channels;
   const int64_t size = int64_t(cells) * C * cout;
   if (list.rows == 0 || size == 0) return;
-  const bool dense = detail::prefer_dense(detail::live_corners(corners), list.rows, cells);
+  const int64_t live = detail::live_corners(corners);
+  if (detail::prefer_direct_filter_gradient(live, list.rows, cells, cout))
+    return detail::filter_gradient_direct(list, corners, f, cells, grad_out, cout, grad_filters);
+  const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   std::vector<std::vector<T>> partial(omp_get_max_threads());
