@@ -715,8 +715,8 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
       detail::build_block(list, corners, f, cells, dense, first, count, b);
       Eigen::Map<const Mat> go(grad_out + first * cout, count, cout);
       if (dense) {
-        Eigen::Map<Mat>(acc.data(), int64_t(cells) * C, cout).noalias() +=
-            Eigen::Map<const Mat>(b.a.data(), count, int64_t(cells) * C).transpose() * go;
+        const int64_t k = int64_t(cells) * C;
+        gemm<T>(k, cout, count, b.a.data(), k, go.data(), acc.data(), true, /*a_transposed=*/true);
         continue;
       }
       for (int k = 0; k < cells; ++k) {
@@ -725,8 +725,8 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
         g.resize(int64_t(m) * cout);
         Eigen::Map<Mat> gk(g.data(), m, cout);
         for (int32_t i = 0; i < m; ++i) gk.row(i) = go.row(b.slot_row[s0 + i]);
-        Eigen::Map<Mat>(acc.data() + int64_t(k) * C * cout, C, cout).noalias() +=
-            Eigen::Map<const Mat>(b.a.data() + int64_t(s0) * C, m, C).transpose() * gk;
+        gemm<T>(C, cout, m, b.a.data() + int64_t(s0) * C, C, g.data(), acc.data() + int64_t(k) * C * cout, true,
+                /*a_transposed=*/true);
       }
     }
   }

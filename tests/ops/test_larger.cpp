@@ -108,6 +108,9 @@ TEST_CASE("cconv matches naive on larger problems - gradients", "[ops]") {
     big_cconv(b, "identity", "nearest_neighbor", false, at::kDouble, true);
   }
   big_cconv(kBig[1], "ball_to_cube_radial", "linear_border", false, at::kFloat, true);
+  // the register tiles in float32: the forward, the feature gradient (32 -> 16) and the filter gradient
+  big_cconv(kBig[6], "ball_to_cube_volume_preserving", "linear", true, at::kFloat, true);
+  big_cconv(kBig[7], "ball_to_cube_volume_preserving", "linear", true, at::kFloat, true);
 }
 
 TEST_CASE("ascc matches naive on larger problems", "[ops]") {
