@@ -1,10 +1,11 @@
 // c[m, n] (+)= a[m, k] * b[k, n] (row-major; a with leading dimension lda, b and c with n), or with a stored
 // as [k, m] and read transposed, for the engine's dense im2col products: the forward (m a block of rows,
 // k = cells * channels, up to thousands; n = the output channels, 16 or 32 in DMCF's widest layers) and the
-// filter gradient (im2col^T times the output gradient: m = cells * channels, k a block of rows). Eigen's kernel tiles such products along n in panels of 4 columns and
-// packs b for every block; with AVX-512 and n a multiple of 16, register tiles of 8 rows x 32 or 16 rows x 16
-// columns read b in place (it stays in L2 across the blocks) and a by broadcasts: DMCF's scale-0 layers
-// (15k rows, k = 64 * 32, n = 32) ran 1.6x faster than with Eigen. Other shapes and types use Eigen.
+// filter gradient (im2col^T times the output gradient: m = cells * channels, k a block of rows). Eigen's
+// kernel (48 x 4 register blocks) packs b for every such block; with AVX-512 and n a multiple of 16, register
+// tiles of 8 rows x 32 or 16 rows x 16 columns read b in place (it stays in L2 across the blocks) and a by
+// broadcasts: DMCF's scale-0 layers (15k rows, k = 64 * 32, n = 32) ran 1.6-1.8x faster than with Eigen.
+// Other shapes and types use Eigen.
 #pragma once
 
 #include <Eigen/Core>
