@@ -330,49 +330,45 @@ namespace detail {
 template <typename T>
 using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-template <typename T>
-inline void axpy(int n, T w, const T* x, T* y) {
-  for (int i = 0; i < n; ++i) y[i] += w * x[i];
+// d[0, n) += w * x, n = kC when kC > 0 (a compile-time width), else C.
+template <int kC, typename T>
+inline void add_scaled(int C, T w, const T* x, T* d) {
+  const int n = kC > 0 ? kC : C;
+#pragma omp simd
+  for (int c = 0; c < n; ++c) d[c] += w * x[c];
 }
 
-template <typename T>
-inline void axpy2(int n, T w, const T* x, const T* z, T* y) {
-  for (int i = 0; i < n; ++i) y[i] += w * (x[i] + z[i]);
-}
-
-// Adds the edges of row r into its im2col cells; dst(cell) is where that cell's C values live. Each edge's
-// feature (with pairs, the sum) is read once for all its corners. kC > 0 fixes C at compile time (the widths
-// DMCF uses): the feature then stays in registers and each corner is one vector multiply-add; against a
-// runtime-length loop per corner, DMCF's fine-to-coarse convolutions (mostly fill) ran 1.4-1.5x faster.
-template <int kC, typename T, typename Index, typename Dst>
-inline void scatter_row(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                        int64_t r, Dst dst) {
+// Calls add(cell, weight, x) for every live corner of the edges of row r, x the edge's feature (C values:
+// the source's, the row's own, or with pairs their sum), read once per edge for all its corners. kC > 0
+// fixes C at compile time (the widths DMCF uses, build_block): the feature then stays in registers and each
+// corner is one vector multiply-add; against a runtime-length loop per corner, DMCF's fine-to-coarse
+// convolutions (mostly fill) ran 1.4-1.5x faster.
+template <int kC, typename T, typename Index, typename Add>
+inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                            int64_t r, Add&& add) {
   const int C = kC > 0 ? kC : f.channels, per = corners.per_edge;
   const T* own = f.row ? f.row + r * C : nullptr;
+  const bool pairs = f.mode == FeatureMode::Sum;
+  alignas(64) T fixed[kC > 0 ? kC : 1];
+  T* copy = fixed;
+  if constexpr (kC == 0) {
+    thread_local std::vector<T> any;  // the pair sums of a runtime width
+    if (pairs) {
+      any.resize(C);
+      copy = any.data();
+    }
+  }
   for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+    const T* x = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
+    if (kC > 0 || pairs) {
+#pragma omp simd
+      for (int c = 0; c < C; ++c) copy[c] = pairs ? x[c] + own[c] : x[c];
+      x = copy;
+    }
     const int64_t id = list.id(e) * per;
-    const T* src = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
-    if constexpr (kC > 0) {
-      alignas(64) T x[kC];
-#pragma omp simd
-      for (int c = 0; c < kC; ++c) x[c] = f.mode == FeatureMode::Sum ? src[c] + own[c] : src[c];
-      for (int k = 0; k < per; ++k) {
-        const T w = corners.weight[id + k];
-        if (w == T(0)) continue;
-        T* d = dst(corners.cell[id + k]);
-#pragma omp simd
-        for (int c = 0; c < kC; ++c) d[c] += w * x[c];
-      }
-    } else {
-      for (int k = 0; k < per; ++k) {
-        const T w = corners.weight[id + k];
-        if (w == T(0)) continue;
-        T* d = dst(corners.cell[id + k]);
-        if (f.mode == FeatureMode::Sum)
-          axpy2(C, w, src, own, d);
-        else
-          axpy(C, w, src, d);
-      }
+    for (int k = 0; k < per; ++k) {
+      const T w = corners.weight[id + k];
+      if (w != T(0)) add(corners.cell[id + k], w, x);
     }
   }
 }
@@ -406,7 +402,8 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     for (int64_t rl = 0; rl < count; ++rl) {
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * cells * C;
-      scatter_row<kC>(list, corners, f, r, [&](int32_t cell) { return row + int64_t(cell) * C; });
+      for_each_corner<kC>(list, corners, f, r,
+                          [&](int32_t cell, T w, const T* x) { add_scaled<kC>(C, w, x, row + int64_t(cell) * C); });
     }
     return;
   }
@@ -442,7 +439,9 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.a.assign(b.touched.size() * C, T(0));
   for (int64_t rl = 0; rl < count; ++rl) {
     const int32_t* slot = b.slot_of.data() + rl * cells;
-    scatter_row<kC>(list, corners, f, first + rl, [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; });
+    for_each_corner<kC>(list, corners, f, first + rl, [&](int32_t cell, T w, const T* x) {
+      add_scaled<kC>(C, w, x, b.a.data() + int64_t(slot[cell]) * C);
+    });
   }
 }
 
@@ -506,8 +505,8 @@ int64_t block_rows(bool dense, int cells, int channels) {
 }
 
 // out[r] += sum along the edges of row r: weight * H[src(e), cell] (pairs: weight * (H[src(e), cell] +
-// H[r, cell])), H = [sources, cells, cout]. kOut > 0 fixes cout at compile time (as scatter_row's kC): the
-// row's sum then stays in registers.
+// H[r, cell])), H = [sources, cells, cout]. kOut > 0 fixes cout at compile time (as for_each_corner's kC):
+// the row's sum then stays in registers.
 template <int kOut, bool kPairs, typename T, typename Index>
 void gather_rows(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* h, int cells, int cout_any,
                  T* out) {
@@ -642,38 +641,20 @@ inline bool prefer_direct_filter_gradient(int64_t live, int64_t rows, int cells,
 template <typename T, typename Index>
 void filter_gradient_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
                             int cells, const T* grad_out, int cout, T* grad_filters) {
-  const int C = f.channels, per = corners.per_edge;
+  const int C = f.channels;
   const int64_t size = int64_t(cells) * C * cout;
   std::vector<std::vector<T>> partial(omp_get_max_threads());  // [cells, cout, C]: C contiguous
 #pragma omp parallel if (list.rows > kSerialRows)
   {
     std::vector<T>& acc = partial[omp_get_thread_num()];
     acc.assign(size, T(0));
-    std::vector<T> pair(C);
 #pragma omp for schedule(static)
     for (int64_t r = 0; r < list.rows; ++r) {
       const T* g = grad_out + r * cout;
-      const T* own = f.row ? f.row + r * C : nullptr;
-      for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
-        const T* x = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
-        if (f.mode == FeatureMode::Sum) {
-#pragma omp simd
-          for (int c = 0; c < C; ++c) pair[c] = x[c] + own[c];
-          x = pair.data();
-        }
-        const int64_t id = list.id(e) * per;
-        for (int k = 0; k < per; ++k) {
-          const T w = corners.weight[id + k];
-          if (w == T(0)) continue;
-          T* a = acc.data() + int64_t(corners.cell[id + k]) * cout * C;
-          for (int o = 0; o < cout; ++o) {
-            const T wg = w * g[o];
-            T* ao = a + int64_t(o) * C;
-#pragma omp simd
-            for (int c = 0; c < C; ++c) ao[c] += wg * x[c];
-          }
-        }
-      }
+      for_each_corner<0>(list, corners, f, r, [&](int32_t cell, T w, const T* x) {
+        T* a = acc.data() + int64_t(cell) * cout * C;
+        for (int o = 0; o < cout; ++o) add_scaled<0>(C, w * g[o], x, a + int64_t(o) * C);
+      });
     }
   }
   for (const auto& acc : partial)  // in thread order
