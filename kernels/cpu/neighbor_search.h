@@ -45,7 +45,11 @@ class UniformGrid {
       cell_of[i] = cell_index(points + 3 * i);
       ++start_[cell_of[i] + 1];
     }
-    for (int64_t c = 0; c < num_cells; ++c) start_[c + 1] += start_[c];
+    occupied_ = 0;
+    for (int64_t c = 0; c < num_cells; ++c) {
+      occupied_ += start_[c + 1] > 0;
+      start_[c + 1] += start_[c];
+    }
     std::vector<int64_t> fill(start_.begin(), start_.end() - 1);
     ids_.resize(n);
     sorted_.resize(3 * n);
@@ -57,9 +61,11 @@ class UniformGrid {
     return true;
   }
 
-  // Calls f(point id, point coordinates) for every point of the cells overlapping the box q +- r.
+  // Calls f(first, count) for every row of cells (along x) overlapping the box q +- r: its cells are
+  // [first, first + count), their points [cell_start(first), cell_start(first + count)) in the grid's order
+  // (ids(), coordinates()), ids ascending within each cell.
   template <typename F>
-  void for_each_candidate(const T q[3], T r, F&& f) const {
+  void for_each_candidate_row(const T q[3], T r, F&& f) const {
     int64_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::max<int64_t>(0, static_cast<int64_t>(std::floor((q[a] - r - lo_[a]) * inv_cell_)));
@@ -67,11 +73,18 @@ class UniformGrid {
       if (lo[a] > hi[a]) return;
     }
     for (int64_t z = lo[2]; z <= hi[2]; ++z)
-      for (int64_t y = lo[1]; y <= hi[1]; ++y) {
-        const int64_t row = (z * dims_[1] + y) * dims_[0];
-        for (int64_t s = start_[row + lo[0]], e = start_[row + hi[0] + 1]; s < e; ++s) f(ids_[s], &sorted_[3 * s]);
-      }
+      for (int64_t y = lo[1]; y <= hi[1]; ++y) f((z * dims_[1] + y) * dims_[0] + lo[0], hi[0] - lo[0] + 1);
   }
+  // About how many candidates a query inside the point set visits: the points of an occupied cell times the
+  // cells of a box (3 along each axis the grid spans).
+  double candidates_per_query() const {
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) cells *= double(std::min<int64_t>(dims_[a], 3));
+    return cells * double(ids_.size()) / double(std::max<int64_t>(occupied_, 1));
+  }
+  int64_t cell_start(int64_t cell) const { return start_[cell]; }
+  const int64_t* ids() const { return ids_.data(); }
+  const T* coordinates() const { return sorted_.data(); }
 
  private:
   int64_t cell_index(const T* p) const {
@@ -84,6 +97,7 @@ class UniformGrid {
   T lo_[3] = {0, 0, 0};
   T inv_cell_ = 1;
   int64_t dims_[3] = {1, 1, 1};
+  int64_t occupied_ = 0;  // cells holding points
   std::vector<int64_t> start_, ids_;
   std::vector<T> sorted_;
 };
@@ -116,11 +130,32 @@ template <typename T, typename Alloc>
 void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T radius, bool ignore_query_point,
                    int64_t* splits, Alloc&& alloc, SearchMethod method = SearchMethod::Auto) {
   using Hit = std::pair<int32_t, T>;
+  const auto by_index = [](const Hit& a, const Hit& b) { return a.first < b.first; };
+  // Sorts hits [0, runs.back() - begin) made of ascending runs ending at runs[i] - begin, by merging pairs of
+  // runs until one is left (scratch: a buffer of the same length).
+  const auto merge_runs = [&](Hit* hits, std::vector<size_t>& runs, size_t begin, std::vector<Hit>& scratch) {
+    if (runs.size() < 2) return;
+    scratch.resize(runs.back() - begin);
+    Hit *from = hits, *to = scratch.data();
+    while (runs.size() > 1) {
+      size_t kept = 0, lo = 0;
+      for (size_t i = 0; i < runs.size(); i += 2) {
+        const size_t mid = runs[i] - begin, hi = i + 1 < runs.size() ? runs[i + 1] - begin : mid;
+        std::merge(from + lo, from + mid, from + mid, from + hi, to + lo, by_index);
+        runs[kept++] = hi + begin;
+        lo = hi;
+      }
+      runs.resize(kept);
+      std::swap(from, to);
+    }
+    if (from != hits) std::copy(from, from + (runs.back() - begin), hits);
+  };
   const T r2 = radius * radius;
   UniformGrid<T> grid;
   const int64_t max_cells =
       method == SearchMethod::Grid ? std::numeric_limits<int64_t>::max() / 4 : std::max<int64_t>(8 * n, 1 << 12);
   const bool use_grid = method != SearchMethod::KDTree && grid.build(points, n, radius, max_cells);
+  const bool merge = use_grid && grid.candidates_per_query() > 128;
   detail::PointCloud<T> cloud{points, size_t(n)};
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<T, detail::PointCloud<T>>,
                                                    detail::PointCloud<T>, 3, size_t>;
@@ -139,26 +174,51 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
     const int64_t q0 = m * t / threads, q1 = m * (t + 1) / threads;
     std::vector<Hit>& out = hits[t];
+    std::vector<size_t> runs;  // ends of the sorted runs of a query's hits
+    std::vector<Hit> merged;
     std::vector<std::pair<size_t, T>> matches;
+    std::vector<int64_t> match_ids;
+    std::vector<T> match_points;
     for (int64_t q = q0; q < q1; ++q) {
       const T* x = queries + 3 * q;
       const size_t begin = out.size();
-      auto consider = [&](int64_t j, const T* p) {
-        const T d2 = detail::squared_distance(p, x);
-        if (d2 > r2) return;
-        if (ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2]) return;
-        out.emplace_back(static_cast<int32_t>(j), d2);
+      // Appends the hits among count candidates (ids, coordinates p).
+      auto consider_run = [&](const int64_t* ids, const T* p, int64_t count) {
+        for (int64_t i = 0; i < count; ++i, p += 3) {
+          const T d2 = detail::squared_distance(p, x);
+          const bool itself = ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2];
+          if (d2 <= r2 && !itself) out.emplace_back(static_cast<int32_t>(ids[i]), d2);
+        }
       };
       if (use_grid) {
-        grid.for_each_candidate(x, radius, consider);
+        // Each cell's hits ascend: with many candidates per query those runs are merged (sorting rows of
+        // hundreds of hits, as a coarse scale's queries have, cost more than the search), else sorted.
+        runs.clear();
+        grid.for_each_candidate_row(x, radius, [&](int64_t first, int64_t cells) {
+          for (int64_t c = first; c < first + (merge ? cells : 1); ++c) {
+            const int64_t s = grid.cell_start(c), e = grid.cell_start(merge ? c + 1 : first + cells);
+            consider_run(grid.ids() + s, grid.coordinates() + 3 * s, e - s);
+            if (merge && out.size() > (runs.empty() ? begin : runs.back())) runs.push_back(out.size());
+          }
+        });
+        if (merge)
+          merge_runs(out.data() + begin, runs, begin, merged);
+        else
+          std::sort(out.begin() + begin, out.end(), by_index);
       } else {
         matches.clear();
         nanoflann::SearchParams params;
         params.sorted = false;
         tree->radiusSearch(x, tree_r2, matches, params);
-        for (const auto& mt : matches) consider(static_cast<int64_t>(mt.first), points + 3 * mt.first);
+        match_ids.clear();
+        match_points.clear();
+        for (const auto& mt : matches) {
+          match_ids.push_back(static_cast<int64_t>(mt.first));
+          match_points.insert(match_points.end(), points + 3 * mt.first, points + 3 * mt.first + 3);
+        }
+        consider_run(match_ids.data(), match_points.data(), static_cast<int64_t>(match_ids.size()));
+        std::sort(out.begin() + begin, out.end(), by_index);
       }
-      std::sort(out.begin() + begin, out.end(), [](const Hit& a, const Hit& b) { return a.first < b.first; });
       splits[q + 1] = static_cast<int64_t>(out.size() - begin);
     }
   }
