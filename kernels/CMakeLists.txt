@@ -15,8 +15,10 @@ target_include_directories(dmcf_ops
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dmcf_ops PUBLIC ${TORCH_LIBRARIES} PRIVATE OpenMP::OpenMP_CXX Eigen3::Eigen dmcf_warnings)
 target_compile_definitions(dmcf_ops PRIVATE EIGEN_DONT_PARALLELIZE)
-# sqrt without errno lets the corner mapping vectorise; nothing here reads errno.
-target_compile_options(dmcf_ops PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+# sqrt without errno lets the corner mapping vectorise; nothing here reads errno. Without floating-point
+# traps (none is ever enabled here) conditional arithmetic may be computed unconditionally: the interpolation
+# corners' loop vectorises only then. Neither changes a result.
+target_compile_options(dmcf_ops PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math>)
 # Programs that only load TorchScript files still need the registrations: keep the library linked.
 target_link_options(dmcf_ops INTERFACE "LINKER:--no-as-needed")
 set_target_properties(dmcf_ops PROPERTIES CXX_VISIBILITY_PRESET default)
