@@ -122,6 +122,27 @@ inline T squared_distance(const T* a, const T* b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
+// Sorts hits [0, ends.back()) that are ascending runs ending at ends[0], ends[1], ... by merging neighbouring
+// runs until one is left (ends is consumed; scratch: a buffer of the same length).
+template <typename Hit, typename Less>
+void merge_sorted_runs(Hit* hits, std::vector<size_t>& ends, std::vector<Hit>& scratch, Less less) {
+  if (ends.size() < 2) return;
+  scratch.resize(ends.back());
+  Hit *from = hits, *to = scratch.data();
+  while (ends.size() > 1) {
+    size_t kept = 0, lo = 0;
+    for (size_t i = 0; i < ends.size(); i += 2) {
+      const size_t mid = ends[i], hi = i + 1 < ends.size() ? ends[i + 1] : mid;
+      std::merge(from + lo, from + mid, from + mid, from + hi, to + lo, less);
+      ends[kept++] = hi;
+      lo = hi;
+    }
+    ends.resize(kept);
+    std::swap(from, to);
+  }
+  if (from != hits) std::copy(from, from + ends.back(), hits);
+}
+
 }  // namespace detail
 
 // Neighbours of each query among points. splits: [num_queries + 1]. alloc(E) returns (int32 index [E],
@@ -131,25 +152,6 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
                    int64_t* splits, Alloc&& alloc, SearchMethod method = SearchMethod::Auto) {
   using Hit = std::pair<int32_t, T>;
   const auto by_index = [](const Hit& a, const Hit& b) { return a.first < b.first; };
-  // Sorts hits [0, runs.back() - begin) made of ascending runs ending at runs[i] - begin, by merging pairs of
-  // runs until one is left (scratch: a buffer of the same length).
-  const auto merge_runs = [&](Hit* hits, std::vector<size_t>& runs, size_t begin, std::vector<Hit>& scratch) {
-    if (runs.size() < 2) return;
-    scratch.resize(runs.back() - begin);
-    Hit *from = hits, *to = scratch.data();
-    while (runs.size() > 1) {
-      size_t kept = 0, lo = 0;
-      for (size_t i = 0; i < runs.size(); i += 2) {
-        const size_t mid = runs[i] - begin, hi = i + 1 < runs.size() ? runs[i + 1] - begin : mid;
-        std::merge(from + lo, from + mid, from + mid, from + hi, to + lo, by_index);
-        runs[kept++] = hi + begin;
-        lo = hi;
-      }
-      runs.resize(kept);
-      std::swap(from, to);
-    }
-    if (from != hits) std::copy(from, from + (runs.back() - begin), hits);
-  };
   const T r2 = radius * radius;
   UniformGrid<T> grid;
   const int64_t max_cells =
@@ -174,51 +176,45 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
     const int64_t q0 = m * t / threads, q1 = m * (t + 1) / threads;
     std::vector<Hit>& out = hits[t];
-    std::vector<size_t> runs;  // ends of the sorted runs of a query's hits
+    std::vector<size_t> runs;  // ends of the sorted runs of a query's hits, from its first hit
     std::vector<Hit> merged;
     std::vector<std::pair<size_t, T>> matches;
-    std::vector<int64_t> match_ids;
-    std::vector<T> match_points;
     for (int64_t q = q0; q < q1; ++q) {
       const T* x = queries + 3 * q;
       const size_t begin = out.size();
-      // Appends the hits among count candidates (ids, coordinates p).
-      auto consider_run = [&](const int64_t* ids, const T* p, int64_t count) {
-        for (int64_t i = 0; i < count; ++i, p += 3) {
-          const T d2 = detail::squared_distance(p, x);
-          const bool itself = ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2];
-          if (d2 <= r2 && !itself) out.emplace_back(static_cast<int32_t>(ids[i]), d2);
-        }
+      auto consider = [&](int64_t j, const T* p) {
+        const T d2 = detail::squared_distance(p, x);
+        if (d2 > r2) return;
+        if (ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2]) return;
+        out.emplace_back(static_cast<int32_t>(j), d2);
+      };
+      // The candidates [s, e) of the grid's order.
+      auto consider_range = [&](int64_t s, int64_t e) {
+        for (; s < e; ++s) consider(grid.ids()[s], grid.coordinates() + 3 * s);
       };
       if (use_grid) {
-        // Each cell's hits ascend: with many candidates per query those runs are merged (sorting rows of
-        // hundreds of hits, as a coarse scale's queries have, cost more than the search), else sorted.
+        // Each cell's hits ascend: with many candidates per query those runs are merged below (sorting rows
+        // of hundreds of hits, as a coarse scale's queries have, cost more than the search), else sorted.
         runs.clear();
         grid.for_each_candidate_row(x, radius, [&](int64_t first, int64_t cells) {
-          for (int64_t c = first; c < first + (merge ? cells : 1); ++c) {
-            const int64_t s = grid.cell_start(c), e = grid.cell_start(merge ? c + 1 : first + cells);
-            consider_run(grid.ids() + s, grid.coordinates() + 3 * s, e - s);
-            if (merge && out.size() > (runs.empty() ? begin : runs.back())) runs.push_back(out.size());
+          if (!merge) return consider_range(grid.cell_start(first), grid.cell_start(first + cells));
+          for (int64_t c = first; c < first + cells; ++c) {
+            consider_range(grid.cell_start(c), grid.cell_start(c + 1));
+            const size_t end = out.size() - begin;
+            if (end > (runs.empty() ? 0 : runs.back())) runs.push_back(end);
           }
         });
-        if (merge)
-          merge_runs(out.data() + begin, runs, begin, merged);
-        else
-          std::sort(out.begin() + begin, out.end(), by_index);
       } else {
         matches.clear();
         nanoflann::SearchParams params;
         params.sorted = false;
         tree->radiusSearch(x, tree_r2, matches, params);
-        match_ids.clear();
-        match_points.clear();
-        for (const auto& mt : matches) {
-          match_ids.push_back(static_cast<int64_t>(mt.first));
-          match_points.insert(match_points.end(), points + 3 * mt.first, points + 3 * mt.first + 3);
-        }
-        consider_run(match_ids.data(), match_points.data(), static_cast<int64_t>(match_ids.size()));
-        std::sort(out.begin() + begin, out.end(), by_index);
+        for (const auto& mt : matches) consider(static_cast<int64_t>(mt.first), points + 3 * mt.first);
       }
+      if (merge)
+        detail::merge_sorted_runs(out.data() + begin, runs, merged, by_index);
+      else
+        std::sort(out.begin() + begin, out.end(), by_index);
       splits[q + 1] = static_cast<int64_t>(out.size() - begin);
     }
   }
