@@ -157,13 +157,16 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   const at::Tensor fluid_feats = at::cat(fluid_parts, 1);
   const at::Tensor bnd_feats = at::cat({at::ones({nb, 1}, opts), nrm}, 1);
 
-  // 5. Type-aware preprocessing onto all points P = [x*; b].
+  // 5. Type-aware preprocessing onto all points P = [x*; b]. Its fluid and boundary convolutions read the
+  // two parts of the list P -> P within r0, which the trunk's scale-0 layers and the ASCC read too: one
+  // search for all of them.
   const at::Tensor P = at::cat({x_star, bnd}, 0);
-  const NeighborList fluid_to_p = fluid_conv_->neighbors(x_star, P);
-  const at::Tensor h0 = at::cat({fluid_conv_->forward(fluid_feats, x_star, P, &fluid_to_p),
-                                 obs_conv_->forward(bnd_feats, bnd, P),
-                                 at::cat({fluid_dense_->forward(fluid_feats), obs_dense_->forward(bnd_feats)}, 0)},
-                                1);
+  NeighborList p_to_p = fluid_conv_->neighbors(P, P);
+  fluid_conv_->add_corners(p_to_p, P, P);
+  const at::Tensor h0 =
+      at::cat({forward_parts(*fluid_conv_, *obs_conv_, fluid_feats, bnd_feats, P, P, p_to_p),
+               at::cat({fluid_dense_->forward(fluid_feats), obs_dense_->forward(bnd_feats)}, 0)},
+              1);
 
   // 6. Trunk over the scales; one neighbour search per (input scale, output scale) pair.
   std::vector<at::Tensor> points = {P};
@@ -176,6 +179,7 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   // interpolation corners once for every layer between the two scales (all trunk convolutions share the
   // kernel and its settings).
   std::map<std::pair<size_t, size_t>, NeighborList> lists;
+  lists.emplace(std::make_pair(size_t(0), size_t(0)), std::move(p_to_p));  // the trunk's radius at scale 0 is r0
   const auto neighbors = [&](size_t sp, size_t s, const ContinuousConv& conv) -> const NeighborList& {
     auto it = lists.find({sp, s});
     if (it == lists.end()) {
@@ -217,8 +221,14 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
 
   // 7.-8. ASCC over fluid and boundary particles; boundary rows are dropped from the correction.
   // (output: cconv writes the fluid rows only.)
-  const at::Tensor o3 = pad_to3(o.output == DmcfOptions::Output::Ascc ? ascc_->forward(at::relu(h[0]), P)
-                                                                  : out_conv_->forward(at::relu(h[0]), P, x_star));
+  const NeighborList& p0 = lists.at({0, 0});
+  at::Tensor o3;
+  if (o.output == DmcfOptions::Output::Ascc) {
+    const NeighborList ascc_list = ascc_->neighbors(P, &p0);
+    o3 = pad_to3(ascc_->forward(at::relu(h[0]), P, &ascc_list));
+  } else {
+    o3 = pad_to3(out_conv_->forward(at::relu(h[0]), P, x_star));
+  }
   const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
   const at::Tensor x_new = x_star + corrections.slice(0, 0, n);
 
@@ -228,9 +238,13 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   step.positions = x_out.slice(1, 0, o.dim);
   step.velocities = ((x_out - pad_to3(positions)) / o.dt).slice(1, 0, o.dim);
   step.corrections = at::mm(corrections, R);
-  // 9. Fluid neighbours of each fluid particle within r0, itself included.
-  const at::Tensor splits = fluid_to_p.row_splits.slice(0, 0, n + 1);
-  step.fluid_neighbors = splits.slice(0, 1) - splits.slice(0, 0, n);
+  // 9. Fluid neighbours of each fluid particle within r0, itself included: the edges of P -> P's first n
+  // rows with sources below n, counted from their prefix sum at the row splits.
+  const at::Tensor splits = p0.row_splits.slice(0, 0, n + 1);
+  const at::Tensor fluid_before =
+      at::cat({at::zeros({1}, splits.options()), (p0.index.slice(0, 0, splits[n].item<int64_t>()) < n).cumsum(0)});
+  const at::Tensor counts = fluid_before.index_select(0, splits);
+  step.fluid_neighbors = counts.slice(0, 1) - counts.slice(0, 0, n);
   return step;
 }
 

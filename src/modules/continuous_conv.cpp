@@ -69,6 +69,34 @@ at::Tensor ContinuousConvImpl::forward(const at::Tensor& inp_features, const at:
   return bias.defined() ? out + bias : out;
 }
 
+at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& b, const at::Tensor& a_features,
+                         const at::Tensor& b_features, const at::Tensor& inp_positions,
+                         const at::Tensor& out_positions, const NeighborList& list) {
+  const ContinuousConvOptions &x = a.options, &y = b.options;
+  if (x.kernel_size() != y.kernel_size() || x.radius() != y.radius() || x.window() != y.window() ||
+      x.coordinate_mapping() != y.coordinate_mapping() || x.interpolation() != y.interpolation() ||
+      x.align_corners() != y.align_corners() || x.normalize() || y.normalize())
+    throw std::invalid_argument("forward_parts: expected two layers with the same settings and no normalisation");
+  const int64_t ca = x.in_channels(), cb = y.in_channels(), oa = x.out_channels(), ob = y.out_channels();
+  const auto& k = x.kernel_size();
+  const auto zeros = [&](int64_t rows, int64_t cols) { return at::zeros({k[0], k[1], k[2], rows, cols}, a.kernel.options()); };
+  // [D, H, W, ca + cb, oa + ob]: a's kernel top left, b's bottom right.
+  const at::Tensor kernel =
+      at::cat({at::cat({a.kernel, zeros(ca, ob)}, 4), at::cat({zeros(cb, oa), b.kernel}, 4)}, 3);
+  const auto fopts = a_features.options().requires_grad(false);
+  const at::Tensor features = at::cat({at::cat({a_features, at::zeros({a_features.size(0), cb}, fopts)}, 1),
+                                       at::cat({at::zeros({b_features.size(0), ca}, fopts), b_features}, 1)},
+                                      0);
+  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
+  const at::Tensor out = ops::cconv(kernel, out_positions, extent_of(x.radius(), kernel), at::zeros({3}, none.options()),
+                                    inp_positions, features, none, list.index, list.importance, list.row_splits,
+                                    x.align_corners(), x.coordinate_mapping(), false, x.interpolation(),
+                                    {list.corner_cells, list.corner_weights});
+  if (!a.bias.defined() && !b.bias.defined()) return out;
+  const auto bias_of = [&](const at::Tensor& bias, int64_t n) { return bias.defined() ? bias : at::zeros({n}, none.options()); };
+  return out + at::cat({bias_of(a.bias, oa), bias_of(b.bias, ob)});
+}
+
 at::Tensor antisymmetric_kernel(const at::Tensor& half) {
   return at::cat({-at::flip(half, {0, 1, 2}), half}, 1);
 }
@@ -91,7 +119,8 @@ void AntisymmetricConvImpl::reset() {
 
 at::Tensor AntisymmetricConvImpl::full_kernel() const { return antisymmetric_kernel(half_kernel); }
 
-NeighborList AntisymmetricConvImpl::neighbors(const at::Tensor& positions) const {
+NeighborList AntisymmetricConvImpl::neighbors(const at::Tensor& positions, const NeighborList* with_self) const {
+  if (with_self) return without_coincident(*with_self, options.radius(), window_);
   return find_neighbors(positions, positions, options.radius(), window_, /*ignore_query_points=*/true);
 }
 

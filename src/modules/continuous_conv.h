@@ -57,6 +57,14 @@ class ContinuousConvImpl : public torch::nn::Cloneable<ContinuousConvImpl> {
 };
 TORCH_MODULE(ContinuousConv);
 
+// cat({a(a_features), b(b_features)}, 1) for two layers with the same settings onto the same points, whose
+// sources are the two parts of one point set (a's first): one convolution over `list` (that point set ->
+// out_positions, the layers' radius and window) with the kernels side by side, each reading only its own
+// part's channels. Without normalisation (it would mix the parts' importances).
+at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& b, const at::Tensor& a_features,
+                         const at::Tensor& b_features, const at::Tensor& inp_positions,
+                         const at::Tensor& out_positions, const NeighborList& list);
+
 // The ASCC layer (cconv.md 4): the parameter is half a kernel [D, H/2, W, Cin, Cout] (mirror axis y); the
 // full kernel concat(-flip_zyx(half), half) makes every pair term antisymmetric, so outputs sum to zero.
 struct AntisymmetricConvOptions {
@@ -80,8 +88,9 @@ class AntisymmetricConvImpl : public torch::nn::Cloneable<AntisymmetricConvImpl>
   // The full kernel, built differentiably from the half kernel.
   at::Tensor full_kernel() const;
 
-  // Neighbours of each point among the same points, the point itself excluded.
-  NeighborList neighbors(const at::Tensor& positions) const;
+  // Neighbours of each point among the same points, the point itself excluded; filtered from `with_self`
+  // when given (positions -> positions within this layer's radius, itself included) instead of searched.
+  NeighborList neighbors(const at::Tensor& positions, const NeighborList* with_self = nullptr) const;
 
   at::Tensor forward(const at::Tensor& features, const at::Tensor& positions, const NeighborList* neighbors = nullptr);
 

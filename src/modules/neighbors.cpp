@@ -26,12 +26,28 @@ at::Tensor window_importance(const at::Tensor& squared_distances, double radius,
 NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries, double radius, Window window,
                             bool ignore_query_points) {
   at::NoGradGuard no_grad;
-  auto found = ops::radius_search(points, queries, radius, ignore_query_points, window != Window::None);
+  auto found = ops::radius_search(points, queries, radius, ignore_query_points, /*return_distances=*/true);
   NeighborList list;
   list.index = found.index;
   list.row_splits = found.row_splits;
   list.importance = window_importance(found.distances, radius, window);
+  list.squared_distances = found.distances;
   return list;
+}
+
+NeighborList without_coincident(const NeighborList& list, double radius, Window window) {
+  if (!list.squared_distances.defined())
+    throw std::invalid_argument("without_coincident: the list has no squared distances (a transposed list)");
+  at::NoGradGuard no_grad;
+  const at::Tensor keep = list.squared_distances != 0;
+  NeighborList out;
+  out.index = list.index.masked_select(keep);
+  out.squared_distances = list.squared_distances.masked_select(keep);
+  out.importance = window_importance(out.squared_distances, radius, window);
+  // Kept edges before each row start: the exclusive prefix sum of keep, read at the old row splits.
+  const at::Tensor kept_before = at::cat({at::zeros({1}, list.row_splits.options()), keep.cumsum(0)});
+  out.row_splits = kept_before.index_select(0, list.row_splits);
+  return out;
 }
 
 NeighborList transposed(const NeighborList& list, int64_t num_points) {

@@ -18,6 +18,7 @@ struct NeighborList {
   at::Tensor index;       // [E] int32
   at::Tensor row_splits;  // [num_queries + 1] int64
   at::Tensor importance;  // [E] window values, or empty for Window::None
+  at::Tensor squared_distances;  // [E] (find_neighbors), or undefined (transposed)
   // The interpolation corners of the layers that read this list (ContinuousConv::add_corners), or undefined.
   at::Tensor corner_cells, corner_weights;
 };
@@ -25,6 +26,12 @@ struct NeighborList {
 // Neighbours of each query point among points within radius (inclusive), with window importances.
 NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries, double radius, Window window,
                             bool ignore_query_points);
+
+// What find_neighbors(points, points, radius, window, true) returns, from `list` = find_neighbors(points,
+// points, radius, any window, false): its edges without those of zero distance, with `window`'s importances.
+// Filtering instead of searching again; zero distance stands for equal coordinates (as the search's
+// ignore_query_points), which differ only for points closer than ~1e-19.
+NeighborList without_coincident(const NeighborList& list, double radius, Window window);
 
 // The list of the opposite direction (queries and points swapped, same radius and window) from `list`, whose
 // sources are num_points points: the same edges and importances without a second search (CPU tensors; no

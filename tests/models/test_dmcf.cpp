@@ -121,16 +121,22 @@ TEST_CASE("DMCF: the gravity rotation maps gravity onto -y", "[train]") {
   CHECK(at::equal(dmcf::gravity_rotation(at::zeros({3}, at::kDouble)), at::eye(3, at::kDouble)));
 }
 
-TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself", "[train]") {
+TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself, not the walls", "[train]") {
   at::manual_seed(13);
   dmcf::Dmcf model(dmcf::DmcfOptions{});
   torch::NoGradGuard no_grad;
   const at::Tensor x = fluid_block(7, 7, 0.008, 0.5, 0.5), v = at::zeros({49, 2});
-  const dmcf::StepResult s = model->forward(x, v, at::tensor({0.0f, -9.81f}), at::empty({0, 2}), at::empty({0, 2}));
   // Counted after advection, where the step's convolutions see the particles.
   const at::Tensor xs = at::cat({x, at::zeros({49, 1})}, 1) + 0.0025 * (0.0025 * at::tensor({0.0f, -9.81f, 0.0f}));
   const auto nb = dmcf::naive::naive_radius_search(xs, xs, 0.01, false);
-  CHECK(at::equal(s.fluid_neighbors, nb.row_splits.slice(0, 1) - nb.row_splits.slice(0, 0, -1)));
+  const at::Tensor want = nb.row_splits.slice(0, 1) - nb.row_splits.slice(0, 0, -1);
+  const dmcf::StepResult s = model->forward(x, v, at::tensor({0.0f, -9.81f}), at::empty({0, 2}), at::empty({0, 2}));
+  CHECK(at::equal(s.fluid_neighbors, want));
+  // A floor of boundary samples within the radius of the lowest row: those rows' lists hold walls too.
+  const at::Tensor floor_x = at::arange(8).to(at::kFloat) * 0.008 + 0.5;
+  const at::Tensor b = at::stack({floor_x, at::full({8}, 0.495)}, 1);
+  const at::Tensor n = at::stack({at::zeros({8}), at::ones({8})}, 1);
+  CHECK(at::equal(model->forward(x, v, at::tensor({0.0f, -9.81f}), b, n).fluid_neighbors, want));
 }
 
 // The published Liquid3d checkpoint (shared/data/external/dmcf/Liquid3d, PROVENANCE.md).

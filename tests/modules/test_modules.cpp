@@ -63,6 +63,60 @@ TEST_CASE("ContinuousConv: gradients reach kernel, bias and input features", "[o
   CHECK(f.grad().abs().sum().item<float>() > 0);
 }
 
+TEST_CASE("forward_parts: two layers over the parts of one point set equal the two layers, gradients too", "[ops]") {
+  at::manual_seed(9);
+  const auto layer = [](int64_t cin, int64_t cout) {
+    return dmcf::ContinuousConv(dmcf::ContinuousConvOptions(cin, cout, {1, 8, 8}, 0.2)
+                                    .window("poly6")
+                                    .coordinate_mapping("ball_to_cube_volume_preserving"));
+  };
+  dmcf::ContinuousConv a = layer(7, 8), b = layer(4, 5);
+  {
+    torch::NoGradGuard no_grad;
+    a->bias.uniform_(-1, 1);
+  }
+  const at::Tensor pa = points(60, true), pb = points(25, true), out = at::cat({pa, pb});
+  const at::Tensor fa = at::randn({60, 7}).requires_grad_(true), fb = at::randn({25, 4}).requires_grad_(true);
+  const at::Tensor want = at::cat({a->forward(fa, pa, out), b->forward(fb, pb, out)}, 1);
+  const at::Tensor w = at::randn_like(want);
+  (want * w).sum().backward();
+  const at::Tensor want_ka = a->kernel.grad().clone(), want_kb = b->kernel.grad().clone(), want_bb = b->bias.grad().clone();
+  const at::Tensor want_fa = fa.grad().clone(), want_fb = fb.grad().clone();
+  for (auto* p : {&a->kernel, &b->kernel, &b->bias}) p->grad().zero_();
+  fa.grad().zero_();
+  fb.grad().zero_();
+
+  dmcf::NeighborList list = a->neighbors(out, out);
+  a->add_corners(list, out, out);  // with the corners computed once, as DMCF does
+  const at::Tensor got = dmcf::forward_parts(*a, *b, fa, fb, out, out, list);
+  CHECK(rel_err(got, want) < 1e-5);
+  (got * w).sum().backward();
+  CHECK(rel_err(a->kernel.grad(), want_ka) < 1e-5);
+  CHECK(rel_err(b->kernel.grad(), want_kb) < 1e-5);
+  CHECK(rel_err(b->bias.grad(), want_bb) < 1e-5);
+  CHECK(rel_err(fa.grad(), want_fa) < 1e-5);
+  CHECK(rel_err(fb.grad(), want_fb) < 1e-5);
+
+  dmcf::ContinuousConv wider = dmcf::ContinuousConv(dmcf::ContinuousConvOptions(4, 5, {1, 8, 8}, 0.3));
+  CHECK_THROWS_WITH(dmcf::forward_parts(*a, *wider, fa, fb, out, out, list), Catch::Contains("same settings"));
+}
+
+TEST_CASE("without_coincident: filtering the list with self edges equals the search that ignores them", "[ops]") {
+  at::manual_seed(10);
+  at::Tensor p = points(90, true);
+  p[17] = p[3];  // a duplicate: both copies are dropped from each other's rows, as by the search
+  const dmcf::NeighborList all = dmcf::find_neighbors(p, p, 0.15, dmcf::Window::Poly6, false);
+  const dmcf::NeighborList got = dmcf::without_coincident(all, 0.15, dmcf::Window::Peak);
+  const dmcf::NeighborList want = dmcf::find_neighbors(p, p, 0.15, dmcf::Window::Peak, true);
+  REQUIRE(want.index.size(0) < all.index.size(0) - 90);  // the duplicate's two edges went too
+  CHECK(at::equal(got.index, want.index));
+  CHECK(at::equal(got.row_splits, want.row_splits));
+  CHECK(at::equal(got.importance, want.importance));
+  CHECK(at::equal(got.squared_distances, want.squared_distances));
+  CHECK_THROWS_WITH(dmcf::without_coincident(dmcf::transposed(all, 90), 0.15, dmcf::Window::Peak),
+                    Catch::Contains("no squared distances"));
+}
+
 TEST_CASE("ContinuousConv: invalid options are refused", "[ops]") {
   CHECK_THROWS_WITH(dmcf::ContinuousConv(dmcf::ContinuousConvOptions(3, 2, {3, 3}, 0.3)),
                     Catch::Contains("kernel_size"));
