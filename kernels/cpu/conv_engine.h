@@ -373,6 +373,19 @@ inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& c
   }
 }
 
+// 64-byte aligned storage: the fill's vector updates then never straddle two cache lines.
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  CacheLineAllocator() = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(64)); }
+  friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator&) { return true; }
+  friend bool operator!=(const CacheLineAllocator&, const CacheLineAllocator&) { return false; }
+};
+
 // The im2col matrix of one block of rows, dense or sparse (see the file comment).
 template <typename T>
 struct Block {
@@ -380,7 +393,7 @@ struct Block {
   bool dense = true;
   // sparse form: touched (row, cell) pairs grouped by cell; slot_of[r * cells + k] is their slot
   std::vector<int32_t> slot_of, touched, cell_start, cell_fill, slot_row;
-  std::vector<T> a;  // dense [count, cells * C] or sparse [slots, C]
+  std::vector<T, CacheLineAllocator<T>> a;  // dense [count, cells * C] or sparse [slots, C]
 };
 
 // One scratch block per thread, kept between calls so that repeated operator calls reuse its memory.
@@ -497,12 +510,15 @@ bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cel
 }
 
 // Rows per block: the dense im2col block stays near 256 KB (L2); sparse blocks are larger so that the
-// per-cell GEMMs have enough rows.
+// per-cell GEMMs have enough rows. Few rows are cut into about 8 blocks per thread so that the dynamic
+// schedule balances them: fine-to-coarse convolutions have a few hundred rows of hundreds of edges (DMCF's
+// 2,463 -> 79 points, 16 -> 4: two blocks of 64 and 15 rows left one of two threads idle 80% of the time).
 template <typename T>
-int64_t block_rows(bool dense, int cells, int channels) {
-  if (!dense) return 256;
+int64_t block_rows(bool dense, int cells, int channels, int64_t rows) {
   const int64_t row_bytes = int64_t(cells) * std::max(channels, 1) * int64_t(sizeof(T));
-  return std::clamp<int64_t>((256 << 10) / row_bytes, 8, 256);
+  const int64_t cap = dense ? std::clamp<int64_t>((256 << 10) / row_bytes, 8, 256) : 256;
+  const int64_t parts = 8 * int64_t(omp_get_max_threads());
+  return std::clamp<int64_t>((rows + parts - 1) / parts, dense ? 1 : 32, cap);
 }
 
 // out[r] += sum along the edges of row r: weight * H[src(e), cell] (pairs: weight * (H[src(e), cell] +
@@ -600,7 +616,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   if (transformable && detail::prefer_transform_first<T>(live, list.rows, f.sources, cells, C, cout, pairs))
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
-  const int64_t bs = detail::block_rows<T>(dense, cells, C);
+  const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
 #pragma omp parallel if (blocks > 1)
   {
@@ -682,7 +698,7 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
   if (detail::prefer_direct_filter_gradient(live, list.rows, cells, cout))
     return detail::filter_gradient_direct(list, corners, f, cells, grad_out, cout, grad_filters);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
-  const int64_t bs = detail::block_rows<T>(dense, cells, C);
+  const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   std::vector<std::vector<T>> partial(omp_get_max_threads());
 #pragma omp parallel if (blocks > 1)
