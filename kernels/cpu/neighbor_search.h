@@ -169,13 +169,19 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   // The KD-tree's radius test is strict: search slightly wider, then apply the inclusive test ourselves.
   const T tree_r2 = std::nextafter(r2, T(INFINITY)) * T(1 + 1e-5);
 
-  const int threads = std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>((m + 255) / 256)));
+  // Threads by the candidates to test (about 8k each), not by the queries: a coarse scale's 79 queries visit
+  // ~800 candidates each (DMCF's 2,304 -> 79 search, r 0.08, ran on one thread: 0.22 -> 0.12 ms).
+  const double candidates = double(m) * (use_grid ? grid.candidates_per_query() : 32.0);
+  const int threads = static_cast<int>(std::clamp(candidates / 8192, 1.0, double(omp_get_max_threads())));
   std::vector<std::vector<Hit>> hits(threads);
   splits[0] = 0;
 #pragma omp parallel num_threads(threads)
   for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
     const int64_t q0 = m * t / threads, q1 = m * (t + 1) / threads;
-    std::vector<Hit>& out = hits[t];
+    // The hits are gathered in a local vector and moved to hits[t] at the end: growing hits[t] in place
+    // updated the threads' vector headers, which share a cache line, on every hit (DMCF's 2,304-point
+    // search ran no faster on 2 threads than on 1; 0.34 -> 0.12 ms).
+    std::vector<Hit> out;
     std::vector<size_t> runs;  // ends of the sorted runs of a query's hits, from its first hit
     std::vector<Hit> merged;
     std::vector<std::pair<size_t, T>> matches;
@@ -217,6 +223,7 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
         std::sort(out.begin() + begin, out.end(), by_index);
       splits[q + 1] = static_cast<int64_t>(out.size() - begin);
     }
+    hits[t] = std::move(out);
   }
   for (int64_t q = 0; q < m; ++q) splits[q + 1] += splits[q];
   auto [index, distances] = alloc(splits[m]);
