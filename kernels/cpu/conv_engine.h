@@ -499,14 +499,17 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
 // against 9.1 ms; from 289 sources, 4 -> 32: 1.6 against 2.3 ms), transform-first for ascc with 2 or 3
 // outputs (2D 15k points 32 -> 2: 4.9 against 5.9 ms; 3D kernel 6^3 32 -> 3: 11 against 20).
 template <typename T>
-bool prefer_transform_first(int64_t live, int64_t rows, int64_t sources, int cells, int cin, int cout, bool pairs) {
+double im2col_cost(int64_t live, int64_t rows, int cells, int cin, int cout, bool pairs) {
   const double touched = std::min(double(live), double(rows) * cells);
   const double gemm_rate = tiled_gemm<T>(cout) ? 0.6 : 1;
-  const double im2col = double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8) * gemm_rate;
+  return double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8) * gemm_rate;
+}
+
+template <typename T>
+double transform_cost(int64_t live, int64_t sources, int cells, int cin, int cout, bool pairs) {
   const double h_bytes = double(sources) * cells * cout * sizeof(T);
   const double per_gathered = (h_bytes <= double(4 << 20) ? 4 : 24) + (pairs ? 1 : 0);
-  const double transform = double(sources) * cells * cin * cout + double(live) * cout * per_gathered;
-  return transform < im2col;
+  return double(sources) * cells * cin * cout + double(live) * cout * per_gathered;
 }
 
 // Rows per block: the dense im2col block stays near 256 KB (L2); sparse blocks are larger so that the
@@ -593,6 +596,72 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
     gather_rows<false>(list, corners, h.data(), cells, cout, out);
 }
 
+// apply() straight from the corners, in multiply-adds: every live corner multiplies its edge's feature
+// with one [C, cout] filter, all of which stay in L1. Against the im2col and transform-first costs above
+// (same units) this wins for narrow outputs on rows that touch few cells: ascc 32 -> 2 on DMCF's 15k
+// points (transform-first: 15k x 64 x 64 products, then a gather from 7.8 MB of transformed sources).
+inline double direct_cost(int64_t live, int cin, int cout) { return double(live) * cin * cout; }
+
+// out[r] += sum over the row's live corners: weight * filters[cell]^T feature(edge), with the filters
+// transposed to [cells, cout, C] so that each output is a C-long product. kC, kOut > 0 fix C and cout at
+// compile time: the row's partial products then stay in registers (a buffer in memory made each corner wait
+// for the previous one's store) until one horizontal sum per output.
+template <int kC, int kOut, typename T, typename Index>
+void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                  const T* filters, int cout_any, T* out) {
+  const int C = kC > 0 ? kC : f.channels, cout = kOut > 0 ? kOut : cout_any;
+  std::vector<T> wt(int64_t(cells) * cout * C);  // [cells, cout, C]
+  for (int k = 0; k < cells; ++k)
+    for (int c = 0; c < C; ++c)
+      for (int o = 0; o < cout; ++o) wt[(int64_t(k) * cout + o) * C + c] = filters[(int64_t(k) * C + c) * cout + o];
+  const bool parallel = direct_cost(corners.size, C, cout) > double(1 << 16);
+#pragma omp parallel if (parallel)
+  {
+    constexpr int kAcc = kC > 0 && kOut > 0 ? kC * kOut : 1;
+    alignas(64) T fixed[kAcc];
+    std::vector<T> any(kAcc > 1 ? 0 : int64_t(cout) * C);
+    T* acc = kAcc > 1 ? fixed : any.data();
+#pragma omp for schedule(dynamic, 64)
+    for (int64_t r = 0; r < list.rows; ++r) {
+      std::fill(acc, acc + cout * C, T(0));
+      for_each_corner<kC>(list, corners, f, r, [&](int32_t cell, T w, const T* x) {
+        const T* wc = wt.data() + int64_t(cell) * cout * C;
+        for (int o = 0; o < cout; ++o) {
+#pragma omp simd
+          for (int c = 0; c < C; ++c) acc[o * C + c] += w * x[c] * wc[o * C + c];
+        }
+      });
+      for (int o = 0; o < cout; ++o) {
+        T sum = T(0);
+#pragma omp simd reduction(+ : sum)
+        for (int c = 0; c < C; ++c) sum += acc[o * C + c];
+        out[r * cout + o] += sum;
+      }
+    }
+  }
+}
+
+template <int kOut, typename T, typename Index>
+void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                  const T* filters, int cout, T* out) {
+  switch (f.channels) {
+    case 16: return apply_direct<16, kOut>(list, corners, f, cells, filters, cout, out);
+    case 32: return apply_direct<32, kOut>(list, corners, f, cells, filters, cout, out);
+    default: return apply_direct<0, 0>(list, corners, f, cells, filters, cout, out);
+  }
+}
+
+template <typename T, typename Index>
+void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                  const T* filters, int cout, T* out) {
+  switch (cout) {
+    case 2: return apply_direct<2>(list, corners, f, cells, filters, cout, out);
+    case 3: return apply_direct<3>(list, corners, f, cells, filters, cout, out);
+    case 4: return apply_direct<4>(list, corners, f, cells, filters, cout, out);
+    default: return apply_direct<0, 0>(list, corners, f, cells, filters, cout, out);
+  }
+}
+
 }  // namespace detail
 
 // Whether rows that read these corners are better grouped by source (see detail::prefer_by_source).
@@ -613,8 +682,11 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   // Pair features (ascc) transform once when rows and sources are one point set: H then serves both ends.
   const bool pairs = f.mode == FeatureMode::Sum;
   const bool transformable = f.mode == FeatureMode::Source || (pairs && f.row == f.src && f.sources == list.rows);
-  if (transformable && detail::prefer_transform_first<T>(live, list.rows, f.sources, cells, C, cout, pairs))
-    return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
+  const double im2col = detail::im2col_cost<T>(live, list.rows, cells, C, cout, pairs);
+  const double transform = transformable ? detail::transform_cost<T>(live, f.sources, cells, C, cout, pairs) : INFINITY;
+  if (cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform))
+    return detail::apply_direct(list, corners, f, cells, filters, cout, out);
+  if (transform < im2col) return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
@@ -649,7 +721,7 @@ namespace detail {
 // The filter gradient without an im2col, for narrow outputs (below 8 columns: the im2col's GEMM would run
 // far below its rate) on rows that touch each cell about once: every live corner adds
 // (weight * feature(edge)) grad_out[r]^T to its cell. Costs live * C * cout multiply-adds against the
-// im2col's touched * C * 8 (priced as in prefer_transform_first). ascc 32 -> 2 on 15k random points, the
+// im2col's touched * C * 8 (priced as in im2col_cost). ascc 32 -> 2 on 15k random points, the
 // filter-gradient call with its corners: 1.8 and 2.3 against 4.2 and 5.9 ms (two same-run pairs).
 inline bool prefer_direct_filter_gradient(int64_t live, int64_t rows, int cells, int cout) {
   return cout < 8 && double(live) * cout < std::min(double(live), double(rows) * cells) * 8;

@@ -97,6 +97,24 @@ class ForwardWriter {
            ", " + neighbors + ")";
   }
 
+  // forward_parts (modules/continuous_conv.cpp) of layers a and b: one convolution with the kernels side by
+  // side over features of both parts, plus both biases.
+  std::string conv_parts(const std::string& a, const std::string& b, const std::string& a_features,
+                         const std::string& b_features, const std::string& inp, const std::string& out,
+                         const std::string& neighbors, const std::string& corners) {
+    const auto &ca = layer<ContinuousConvImpl>(model_, a), &cb = layer<ContinuousConvImpl>(model_, b);
+    const std::string term = "self.cconv(self.parts_kernel(" + attr(a, "kernel") + ", " + attr(b, "kernel") + "), " +
+                             num(2 * ca.options.radius()) + ", self.parts_features(" + a_features + ", " + b_features +
+                             "), " + inp + ", " + out + ", " + neighbors + ", " + corners + ")";
+    if (!ca.bias.defined() && !cb.bias.defined()) return term;
+    const auto bias = [&](const std::string& name, const ContinuousConvImpl& c) {
+      return c.bias.defined() ? attr(name, "bias")
+                              : "torch.zeros([" + std::to_string(c.options.out_channels()) +
+                                    "], dtype=pos.dtype, device=pos.device)";
+    };
+    return "(" + term + " + torch.cat([" + bias(a, ca) + ", " + bias(b, cb) + "]))";
+  }
+
   // The neighbour list ContinuousConvImpl::neighbors would search for layer `name`.
   std::string conv_neighbors(const std::string& name, const std::string& inp, const std::string& out) {
     const auto& o = layer<ContinuousConvImpl>(model_, name).options;
@@ -160,10 +178,15 @@ void write_inputs(ForwardWriter& w, const DmcfOptions& o) {
   w.line("bnd_feats = torch.cat([torch.ones([bnd.size(0), 1], " + like + "), nrm], 1)");
   w.line("# 5. Type-aware preprocessing onto all points p0 = [x*; b].");
   w.line("p0 = torch.cat([x_star, bnd], 0)");
-  w.line("fluid_to_p0 = " + w.conv_neighbors("fluid_convs", "x_star", "p0"));
-  w.line("obs_to_p0 = " + w.conv_neighbors("obs_convs", "bnd", "p0"));
-  w.line(h(0, 0) + " = torch.cat([" + w.conv("fluid_convs", "fluid_feats", "x_star", "p0", "fluid_to_p0") + ",");
-  w.line("                  " + w.conv("obs_convs", "bnd_feats", "bnd", "p0", "obs_to_p0") + ",");
+  w.line("# The list p0 -> p0 within r0 serves the preprocessing (its fluid and boundary parts), the trunk's");
+  w.line("# scale-0 layers and the ASCC.");
+  w.line("index_0to0, splits_0to0, d2_0to0 = dmcf.radius_search(p0, p0, " + num(o.particle_radii[0]) +
+         ", False, True)");
+  w.line(nb(0, 0) + " = self.windowed(index_0to0, splits_0to0, d2_0to0, " + num(o.particle_radii[0]) +
+         ", \"poly6\")");
+  w.line(cr(0, 0) + " = " + w.corners("fluid_convs", "p0", "p0", nb(0, 0)));
+  w.line(h(0, 0) + " = torch.cat([" +
+         w.conv_parts("fluid_convs", "obs_convs", "fluid_feats", "bnd_feats", "p0", "p0", nb(0, 0), cr(0, 0)) + ",");
   w.line("                  torch.cat([" + w.dense("fluid_dense", "fluid_feats") + ", " +
          w.dense("obs_dense", "bnd_feats") + "], 0)], 1)");
 }
@@ -184,6 +207,7 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
       w.line(cr_bnd(s) + " = " + w.corners("bnd_conv1_to" + std::to_string(s), "bnd", p(s), nb_bnd(s)));
     }
   std::vector<std::vector<bool>> searched(scales, std::vector<bool>(scales, false));
+  searched[0][0] = true;  // by the preprocessing
   std::vector<int64_t> in_channels = {3 * o.layer_channels[0][0]};
   for (size_t l = 1; l < layers; ++l) {
     const auto& out_channels = o.layer_channels[l];
@@ -229,7 +253,8 @@ void write_output(ForwardWriter& w, const DmcfImpl& model, const std::string& tr
   if (o.output == DmcfOptions::Output::Ascc) {
     const auto& ascc = layer<AntisymmetricConvImpl>(model, "sym_convs").options;
     w.line("# 7.-8. ASCC over fluid and boundary particles; the boundary rows are dropped from the correction.");
-    w.line("nb_ascc = self.neighbors(p0, p0, " + num(ascc.radius()) + ", " + quoted(ascc.window()) + ", True)");
+    w.line("nb_ascc = self.without_coincident(index_0to0, splits_0to0, d2_0to0, " + num(ascc.radius()) + ", " +
+           quoted(ascc.window()) + ")");
     w.line("out = self.ascc(" + attr("sym_convs", "half_kernel") + ", " + num(2 * ascc.radius()) + ", torch.relu(" +
            trunk_out + "), p0, nb_ascc)");
   } else {
@@ -281,12 +306,38 @@ def neighbors(self, points: Tensor, queries: Tensor, radius: float, window: str,
     # (index, row_splits, importance): the neighbours of each query among points within radius, with the
     # window values of the squared distances ("none": no importances)
     index, row_splits, d2 = dmcf.radius_search(points, queries, radius, ignore_query_points, window != "none")
+    return self.windowed(index, row_splits, d2, radius, window)
+
+def windowed(self, index: Tensor, row_splits: Tensor, d2: Tensor, radius: float,
+             window: str) -> Tuple[Tensor, Tensor, Tensor]:
+    # a list with the window values of its squared distances
     if window == "none":
         return index, row_splits, torch.empty([0], dtype=d2.dtype, device=d2.device)
     q = d2 / (radius * radius)
     if window == "poly6":
         return index, row_splits, torch.clamp(torch.pow(1 - q, 3), 0, 1)
     return index, row_splits, 1 - 2 * torch.sqrt(q) + q
+
+def without_coincident(self, index: Tensor, row_splits: Tensor, d2: Tensor, radius: float,
+                       window: str) -> Tuple[Tensor, Tensor, Tensor]:
+    # the list of points -> points without its edges of zero distance (ignore_query_points), from the list
+    # with them (modules/neighbors.cpp)
+    keep = d2 != 0
+    kept_before = torch.cat([torch.zeros([1], dtype=row_splits.dtype, device=row_splits.device), torch.cumsum(keep, 0)])
+    return self.windowed(index.masked_select(keep), kept_before.index_select(0, row_splits), d2.masked_select(keep),
+                         radius, window)
+
+def parts_kernel(self, a: Tensor, b: Tensor) -> Tensor:
+    # forward_parts (modules/continuous_conv.cpp): a's kernel top left, b's bottom right
+    za = torch.zeros([a.size(0), a.size(1), a.size(2), a.size(3), b.size(4)], dtype=a.dtype, device=a.device)
+    zb = torch.zeros([b.size(0), b.size(1), b.size(2), b.size(3), a.size(4)], dtype=a.dtype, device=a.device)
+    return torch.cat([torch.cat([a, za], 4), torch.cat([zb, b], 4)], 3)
+
+def parts_features(self, fa: Tensor, fb: Tensor) -> Tensor:
+    # a's features in the first channels of its rows, b's in the last of theirs
+    za = torch.zeros([fa.size(0), fb.size(1)], dtype=fa.dtype, device=fa.device)
+    zb = torch.zeros([fb.size(0), fa.size(1)], dtype=fb.dtype, device=fb.device)
+    return torch.cat([torch.cat([fa, za], 1), torch.cat([zb, fb], 1)], 0)
 
 def reversed_neighbors(self, nb: Tuple[Tensor, Tensor, Tensor], points: Tensor, queries: Tensor,
                        radius: float) -> Tuple[Tensor, Tensor, Tensor]:

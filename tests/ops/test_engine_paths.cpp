@@ -1,5 +1,6 @@
-// The CPU engine picks, per call, between a dense im2col, a sparse per-cell im2col and transform-first
-// (every source times every kernel cell, then a gather along the edges). Cross-scale pairs in both
+// The CPU engine picks, per call, between a dense im2col, a sparse per-cell im2col, transform-first
+// (every source times every kernel cell, then a gather along the edges) and, for narrow outputs, the direct
+// products of each corner. Cross-scale pairs in both
 // directions and ascc with narrow and wide outputs drive the choice to each strategy; all must agree with
 // the naive reference, forward and gradients, in float64.
 #include <ATen/ATen.h>
@@ -69,10 +70,11 @@ void check_ascc(const at::Tensor& pos, double radius, const std::vector<int64_t>
 
 }  // namespace
 
-TEST_CASE("engine strategies: ascc with narrow outputs (transform-first) and wide ones (im2col)", "[ops]") {
+TEST_CASE("engine strategies: ascc with narrow outputs (direct, transform-first) and wide ones (im2col)", "[ops]") {
   at::manual_seed(62);
   const at::Tensor pos2 = random_points(2000, 2), pos3 = random_points(800, 3);
   check_ascc(pos2, 0.06, {1, 8, 8}, 16, 2);
+  check_ascc(pos2, 0.06, {1, 8, 8}, 32, 2);  // DMCF's widths: direct, fixed-size loops
   check_ascc(pos2, 0.06, {1, 8, 8}, 8, 16);
   check_ascc(pos2, 0.06, {1, 8, 8}, 5, 16);  // a width the fill has no fixed-size loop for
   check_ascc(pos3, 0.25, {4, 4, 4}, 8, 3);
