@@ -227,6 +227,8 @@ TEST_CASE("transpose_neighbors equals the search with points and queries swapped
   for (double r : {0.05, 0.2, 0.5}) check_transpose(pts, qs, r);
   check_transpose(pts.to(at::kDouble), qs.to(at::kDouble), 0.3);
   check_transpose(pts, pts, 0.2);
+  // ~100k edges: the transposition runs on several threads (32k edges each), entries in the serial order.
+  check_transpose(at::rand({1000, 3}), at::rand({3000, 3}), 0.2);
   // No edges at all.
   const auto t = dmcf::ops::transpose_neighbors(at::empty({0}, at::kInt), at::zeros({4}, at::kLong), 6);
   CHECK(t.index.numel() == 0);
