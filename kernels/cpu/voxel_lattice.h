@@ -10,34 +10,11 @@
 
 namespace dmcf::cpu {
 
-// Sorts keys (z-major) and drops repeats. Most of the 8 keys per point repeat those of its neighbours:
-// when the keys' bounding box has at most a few cells per key, an occupancy mask over it read in order
-// does this in linear time (a sort of the 24-byte keys took ~7 ms for 15k points); scattered keys (a
-// particle thrown far away) are sorted.
-inline void deduplicate_sorted(std::vector<std::array<int64_t, 3>>& keys) {
-  if (keys.empty()) return;
-  std::array<int64_t, 3> lo = keys[0], hi = keys[0];
-  for (const auto& k : keys)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], k[a]), hi[a] = std::max(hi[a], k[a]);
-  double cells = 1;  // in double: a scattered cloud's box overflows int64
-  for (int a = 0; a < 3; ++a) cells *= double(hi[a] - lo[a] + 1);
-  if (cells > 8.0 * double(keys.size()) + 4096) {
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-    return;
-  }
-  const int64_t ny = hi[1] - lo[1] + 1, nx = hi[2] - lo[2] + 1;
-  std::vector<uint8_t> used(static_cast<size_t>(cells), 0);
-  for (const auto& k : keys) used[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nx + (k[2] - lo[2])] = 1;
-  keys.clear();
-  for (size_t c = 0; c < used.size(); ++c)
-    if (used[c]) {
-      const int64_t i = static_cast<int64_t>(c);
-      keys.push_back({lo[0] + i / (ny * nx), lo[1] + i / nx % ny, lo[2] + i % nx});
-    }
-}
-
 // voxel[a] = voxel_size[a] * stride; an axis with voxel 0 is not gridded (its coordinate is the centre).
+// Most corners repeat those of neighbouring points: when the lattice's bounding box has at most a few
+// cells per corner, the corners are marked in an occupancy mask over it, read in order (linear time; a sort
+// of the 24-byte keys took ~7 ms for 15k points, collecting the keys before marking them ~1 ms); scattered
+// points (a particle thrown far away) have their keys sorted.
 template <typename T>
 std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double voxel[3]) {
   if (n == 0) return {};
@@ -46,26 +23,58 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
     for (int a = 0; a < 3; ++a) centre[a] += points[3 * i + a];
   for (double& c : centre) c /= double(n);
   using Key = std::array<int64_t, 3>;  // lattice coordinates in (z, y, x) order, so sorting is z-major
-  std::vector<Key> keys;
-  keys.reserve(n * 8);
-  for (int64_t i = 0; i < n; ++i) {
-    for (const double band : {-0.1, 0.1}) {
-      int64_t cell[3];
-      for (int a = 0; a < 3; ++a)
-        cell[a] = voxel[a] > 0 ? static_cast<int64_t>(std::floor((points[3 * i + a] - centre[a]) / voxel[a] + band)) : 0;
-      for (int corner = 0; corner < 8; ++corner) {
-        Key k;
-        bool used = true;
-        for (int a = 0; a < 3; ++a) {
-          const int bit = (corner >> a) & 1;
-          if (bit && voxel[a] <= 0) used = false;  // no corner offsets along an ungridded axis
-          k[2 - a] = cell[a] + bit;
-        }
-        if (used) keys.push_back(k);
-      }
+  const auto cell_of = [&](int64_t i, double band) {
+    Key k;
+    for (int a = 0; a < 3; ++a)
+      k[2 - a] = voxel[a] > 0 ? static_cast<int64_t>(std::floor((points[3 * i + a] - centre[a]) / voxel[a] + band)) : 0;
+    return k;
+  };
+  std::vector<Key> offsets;  // the corner offsets {0, 1} along the gridded axes
+  for (int corner = 0; corner < 8; ++corner) {
+    Key off;
+    bool used = true;
+    for (int a = 0; a < 3; ++a) {
+      off[2 - a] = (corner >> a) & 1;
+      if (off[2 - a] && voxel[a] <= 0) used = false;
     }
+    if (used) offsets.push_back(off);
   }
-  deduplicate_sorted(keys);
+  // Every point's two band cells (the second only where it differs) plus the offsets.
+  const auto for_each_corner = [&](auto&& f) {
+    const auto corners_of = [&](const Key& c) {
+      for (const Key& off : offsets) f(Key{c[0] + off[0], c[1] + off[1], c[2] + off[2]});
+    };
+    for (int64_t i = 0; i < n; ++i) {
+      const Key a = cell_of(i, -0.1), b = cell_of(i, 0.1);
+      corners_of(a);
+      if (b != a) corners_of(b);
+    }
+  };
+  Key lo = cell_of(0, -0.1), hi = cell_of(0, 0.1);
+  for (int64_t i = 1; i < n; ++i) {
+    const Key a = cell_of(i, -0.1), b = cell_of(i, 0.1);
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], a[k]), hi[k] = std::max(hi[k], b[k]);
+  }
+  for (int k = 0; k < 3; ++k) hi[k] += offsets.back()[k];  // the last offset has every gridded bit set
+  double cells = 1;  // in double: a scattered cloud's box overflows int64
+  for (int k = 0; k < 3; ++k) cells *= double(hi[k] - lo[k] + 1);
+  std::vector<Key> keys;
+  if (cells > 16.0 * double(n) * double(offsets.size()) + 4096) {
+    keys.reserve(2 * n * offsets.size());
+    for_each_corner([&](const Key& k) { keys.push_back(k); });
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  } else {
+    const int64_t ny = hi[1] - lo[1] + 1, nx = hi[2] - lo[2] + 1;
+    std::vector<uint8_t> used;  // assigned, not sized at construction: GCC 12 then warns falsely (free-nonheap-object)
+    used.assign(static_cast<size_t>(cells), 0);
+    for_each_corner([&](const Key& k) { used[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nx + (k[2] - lo[2])] = 1; });
+    for (size_t c = 0; c < used.size(); ++c)
+      if (used[c]) {
+        const int64_t i = static_cast<int64_t>(c);
+        keys.push_back({lo[0] + i / (ny * nx), lo[1] + i / nx % ny, lo[2] + i % nx});
+      }
+  }
   std::vector<T> out(keys.size() * 3);
   for (size_t p = 0; p < keys.size(); ++p)
     for (int a = 0; a < 3; ++a)
