@@ -76,7 +76,8 @@ class ForwardWriter {
   // ContinuousConvImpl::forward: the convolution plus its bias; corners: a variable made by corners() for a
   // list several layers share.
   std::string conv(const std::string& name, const std::string& features, const std::string& inp,
-                   const std::string& out, const std::string& neighbors, const std::string& corners = "(None, None)") {
+                   const std::string& out, const std::string& neighbors, const std::string& corners = "(None, None)",
+                   bool with_bias = true) {
     const auto& c = layer<ContinuousConvImpl>(model_, name);
     const ConvCall call = call_of(c.options);
     if (!has_call_) call_ = call, has_call_ = true;
@@ -86,7 +87,18 @@ class ForwardWriter {
                                   "normalize) that differ from the model's other convolutions");
     const std::string term = "self.cconv(" + attr(name, "kernel") + ", " + num(2 * c.options.radius()) + ", " +
                              features + ", " + inp + ", " + out + ", " + neighbors + ", " + corners + ")";
-    return c.bias.defined() ? "(" + term + " + " + attr(name, "bias") + ")" : term;
+    return with_bias && c.bias.defined() ? "(" + term + " + " + attr(name, "bias") + ")" : term;
+  }
+
+  // The bias of layer `name` (a ContinuousConv or a Linear), or "" when it has none.
+  std::string bias(const std::string& name) {
+    for (const auto& child : model_.named_children())
+      if (child.key() == name) {
+        const auto* linear = dynamic_cast<const torch::nn::LinearImpl*>(child.value().get());
+        const bool defined = linear ? linear->bias.defined() : layer<ContinuousConvImpl>(model_, name).bias.defined();
+        return defined ? attr(name, "bias") : "";
+      }
+    throw std::invalid_argument("export: the dmcf model has no layer '" + name + "'");
   }
 
   // ContinuousConvImpl::add_corners for layer `name`: the corners of its list, for every layer that reads it.
@@ -120,6 +132,11 @@ class ForwardWriter {
     const auto& o = layer<ContinuousConvImpl>(model_, name).options;
     return "self.neighbors(" + inp + ", " + out + ", " + num(o.radius()) + ", " + quoted(o.window()) + ", " +
            boolean(o.ignore_query_points()) + ")";
+  }
+
+  std::string dense_weight(const std::string& name) {
+    layer<torch::nn::LinearImpl>(model_, name);
+    return attr(name, "weight");
   }
 
   std::string dense(const std::string& name, const std::string& x) {
@@ -215,6 +232,13 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
     for (size_t s = 0; s < in_channels.size(); ++s)
       w.line("a" + std::to_string(l - 1) + "_" + std::to_string(s) + " = torch.relu(" + h(l - 1, s) + ")");
     for (size_t s = 0; s < out_channels.size(); ++s) {
+      // As DmcfImpl::forward: the layers onto scale s summed in place, then the dense layer, the biases
+      // summed in order and added once, the residual.
+      std::string biases;
+      const auto add_bias = [&](const std::string& layer_name) {
+        const std::string b = w.bias(layer_name);
+        if (!b.empty()) biases += (biases.empty() ? "" : " + ") + b;
+      };
       for (size_t sp = 0; sp < in_channels.size(); ++sp) {
         const std::string name = "conv" + std::to_string(l) + "_" + std::to_string(sp) + "to" + std::to_string(s);
         if (!searched[sp][s]) {
@@ -226,19 +250,25 @@ std::string write_trunk(ForwardWriter& w, const DmcfOptions& o) {
           w.line(cr(sp, s) + " = " + w.corners(name, p(sp), p(s), nb(sp, s)));
           searched[sp][s] = true;
         }
-        const std::string y =
-            w.conv(name, "a" + std::to_string(l - 1) + "_" + std::to_string(sp), p(sp), p(s), nb(sp, s), cr(sp, s));
-        w.line(h(l, s) + " = " + (sp ? h(l, s) + " + " : "") + y);
+        const std::string y = w.conv(name, "a" + std::to_string(l - 1) + "_" + std::to_string(sp), p(sp), p(s),
+                                     nb(sp, s), cr(sp, s), /*with_bias=*/false);
+        w.line(sp ? h(l, s) + ".add_(" + y + ")" : h(l, s) + " = " + y);
+        add_bias(name);
       }
-      if (o.boundary_all_layers)
-        w.line(h(l, s) + " = " + h(l, s) + " + " +
-               w.conv("bnd_conv" + std::to_string(l) + "_to" + std::to_string(s), "bnd_feats", "bnd", p(s), nb_bnd(s),
-                      cr_bnd(s)));
+      if (o.boundary_all_layers) {
+        const std::string name = "bnd_conv" + std::to_string(l) + "_to" + std::to_string(s);
+        w.line(h(l, s) + ".add_(" + w.conv(name, "bnd_feats", "bnd", p(s), nb_bnd(s), cr_bnd(s), false) + ")");
+        add_bias(name);
+      }
       if (s < in_channels.size()) {
         const std::string a = "a" + std::to_string(l - 1) + "_" + std::to_string(s);
-        w.line(h(l, s) + " = " + h(l, s) + " + " + w.dense("dense" + std::to_string(l) + "_" + std::to_string(s), a));
-        if (in_channels[s] == out_channels[s]) w.line(h(l, s) + " = " + h(l, s) + " + " + h(l - 1, s) + "  # residual");
+        const std::string dense = "dense" + std::to_string(l) + "_" + std::to_string(s);
+        w.line(h(l, s) + ".addmm_(" + a + ", " + w.dense_weight(dense) + ".t())");
+        add_bias(dense);
       }
+      if (!biases.empty()) w.line(h(l, s) + ".add_(" + biases + ")");
+      if (s < in_channels.size() && in_channels[s] == out_channels[s])
+        w.line(h(l, s) + ".add_(" + h(l - 1, s) + ")  # residual");
     }
     in_channels = out_channels;
   }

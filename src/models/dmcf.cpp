@@ -205,15 +205,28 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
     for (const auto& t : h) relu_h.push_back(at::relu(t));
     std::vector<at::Tensor> next;
     for (size_t s = 0; s < convs_[l].size(); ++s) {
-      at::Tensor out;
+      // The layers onto scale s summed in place into the first one's output (no layer's backward reads its
+      // output), their biases added once.
+      at::Tensor out, bias;
+      const auto add_bias = [&](const at::Tensor& b) {
+        if (b.defined()) bias = bias.defined() ? bias + b : b;
+      };
+      const auto add = [&](const at::Tensor& y) { out = out.defined() ? out.add_(y) : y; };
       for (size_t sp = 0; sp < convs_[l][s].size(); ++sp) {
         ContinuousConv& conv = convs_[l][s][sp];
-        const at::Tensor y = conv->forward(relu_h[sp], points[sp], points[s], &neighbors(sp, s, conv));
-        out = out.defined() ? out + y : y;
+        add(conv->convolve(relu_h[sp], points[sp], points[s], &neighbors(sp, s, conv)));
+        add_bias(conv->bias);
       }
-      if (o.boundary_all_layers) out = out + bnd_convs_[l][s]->forward(bnd_feats, bnd, points[s], &bnd_lists[s]);
-      if (!denses_[l][s].is_empty()) out = out + denses_[l][s]->forward(relu_h[s]);
-      if (s < h.size() && h[s].size(1) == out.size(1)) out = out + h[s];  // residual where widths match
+      if (o.boundary_all_layers) {
+        add(bnd_convs_[l][s]->convolve(bnd_feats, bnd, points[s], &bnd_lists[s]));
+        add_bias(bnd_convs_[l][s]->bias);
+      }
+      if (!denses_[l][s].is_empty()) {
+        out.addmm_(relu_h[s], denses_[l][s]->weight.t());
+        add_bias(denses_[l][s]->bias);
+      }
+      if (bias.defined()) out.add_(bias);
+      if (s < h.size() && h[s].size(1) == out.size(1)) out.add_(h[s]);  // residual where widths match
       next.push_back(out);
     }
     h = std::move(next);

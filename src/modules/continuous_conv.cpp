@@ -55,18 +55,22 @@ void ContinuousConvImpl::add_corners(NeighborList& list, const at::Tensor& inp_p
 
 at::Tensor ContinuousConvImpl::forward(const at::Tensor& inp_features, const at::Tensor& inp_positions,
                                        const at::Tensor& out_positions, const NeighborList* neighbors) {
+  const at::Tensor out = convolve(inp_features, inp_positions, out_positions, neighbors);
+  return bias.defined() ? out + bias : out;
+}
+
+at::Tensor ContinuousConvImpl::convolve(const at::Tensor& inp_features, const at::Tensor& inp_positions,
+                                        const at::Tensor& out_positions, const NeighborList* neighbors) {
   NeighborList own;
   if (!neighbors) {
     own = this->neighbors(inp_positions, out_positions);
     neighbors = &own;
   }
   const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
-  at::Tensor out = ops::cconv(kernel, out_positions, extent_of(options.radius(), kernel), at::zeros({3}, none.options()),
-                              inp_positions, inp_features, none, neighbors->index, neighbors->importance,
-                              neighbors->row_splits, options.align_corners(), options.coordinate_mapping(),
-                              options.normalize(), options.interpolation(),
-                              {neighbors->corner_cells, neighbors->corner_weights});
-  return bias.defined() ? out + bias : out;
+  return ops::cconv(kernel, out_positions, extent_of(options.radius(), kernel), at::zeros({3}, none.options()),
+                    inp_positions, inp_features, none, neighbors->index, neighbors->importance, neighbors->row_splits,
+                    options.align_corners(), options.coordinate_mapping(), options.normalize(),
+                    options.interpolation(), {neighbors->corner_cells, neighbors->corner_weights});
 }
 
 at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& b, const at::Tensor& a_features,

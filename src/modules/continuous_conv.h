@@ -47,6 +47,9 @@ class ContinuousConvImpl : public torch::nn::Cloneable<ContinuousConvImpl> {
   // list made by neighbors() or find_neighbors() with this layer's radius and window.
   at::Tensor forward(const at::Tensor& inp_features, const at::Tensor& inp_positions, const at::Tensor& out_positions,
                      const NeighborList* neighbors = nullptr);
+  // forward() without the bias (for callers that sum several layers and add their biases once).
+  at::Tensor convolve(const at::Tensor& inp_features, const at::Tensor& inp_positions,
+                      const at::Tensor& out_positions, const NeighborList* neighbors = nullptr);
 
   ContinuousConvOptions options;
   at::Tensor kernel;  // [D, H, W, Cin, Cout]
