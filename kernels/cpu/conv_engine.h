@@ -464,6 +464,7 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
   switch (f.channels) {
     case 4: return fill_block<4>(list, corners, f, cells, dense, first, count, b);
     case 7: return fill_block<7>(list, corners, f, cells, dense, first, count, b);
+    case 11: return fill_block<11>(list, corners, f, cells, dense, first, count, b);
     case 8: return fill_block<8>(list, corners, f, cells, dense, first, count, b);
     case 16: return fill_block<16>(list, corners, f, cells, dense, first, count, b);
     case 24: return fill_block<24>(list, corners, f, cells, dense, first, count, b);

@@ -90,6 +90,7 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   // Few rows, many sources: dense forward; transform-first feature gradient, by-source filter gradient.
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 7, 8);  // dense, DMCF's fluid features (a fixed-size fill of 7)
+  check_pair(fine2, fine2, 0.02, {1, 8, 8}, 11, 16);  // DMCF's preprocessing: fluid and boundary features side by side
   check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 8);  // the same with widths the fill has fixed-size loops for
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
