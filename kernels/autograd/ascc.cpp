@@ -24,7 +24,7 @@ class AsccFunction : public torch::autograd::Function<AsccFunction> {
     ctx->saved_data["coordinate_mapping"] = coordinate_mapping;
     ctx->saved_data["interpolation"] = interpolation;
     return ops::ascc(filters, positions, extents, features, neighbors_index, neighbors_importance,
-                     neighbors_row_splits, align_corners, coordinate_mapping, interpolation);
+                     neighbors_row_splits, align_corners, std::string(coordinate_mapping), std::string(interpolation));
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
@@ -44,6 +44,11 @@ at::Tensor ascc_autograd(const at::Tensor& filters, const at::Tensor& positions,
                          const at::Tensor& features, const at::Tensor& neighbors_index,
                          const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits,
                          bool align_corners, c10::string_view coordinate_mapping, c10::string_view interpolation) {
+  if (!at::GradMode::is_enabled() || !(filters.requires_grad() || features.requires_grad())) {
+    at::AutoDispatchBelowADInplaceOrView guard;  // no gradient to record: no graph node
+    return ops::ascc(filters, positions, extents, features, neighbors_index, neighbors_importance,
+                     neighbors_row_splits, align_corners, std::string(coordinate_mapping), std::string(interpolation));
+  }
   return AsccFunction::apply(filters, positions, extents, features, neighbors_index, neighbors_importance,
                              neighbors_row_splits, align_corners, std::string(coordinate_mapping),
                              std::string(interpolation));
