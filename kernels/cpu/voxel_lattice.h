@@ -23,10 +23,10 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
     for (int a = 0; a < 3; ++a) centre[a] += points[3 * i + a];
   for (double& c : centre) c /= double(n);
   using Key = std::array<int64_t, 3>;  // lattice coordinates in (z, y, x) order, so sorting is z-major
-  const auto cell_of = [&](int64_t i, double band) {
+  const auto cell_of = [&](const T* p, double band) {
     Key k;
     for (int a = 0; a < 3; ++a)
-      k[2 - a] = voxel[a] > 0 ? static_cast<int64_t>(std::floor((points[3 * i + a] - centre[a]) / voxel[a] + band)) : 0;
+      k[2 - a] = voxel[a] > 0 ? static_cast<int64_t>(std::floor((p[a] - centre[a]) / voxel[a] + band)) : 0;
     return k;
   };
   std::vector<Key> offsets;  // the corner offsets {0, 1} along the gridded axes
@@ -45,17 +45,22 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
       for (const Key& off : offsets) f(Key{c[0] + off[0], c[1] + off[1], c[2] + off[2]});
     };
     for (int64_t i = 0; i < n; ++i) {
-      const Key a = cell_of(i, -0.1), b = cell_of(i, 0.1);
+      const Key a = cell_of(points + 3 * i, -0.1), b = cell_of(points + 3 * i, 0.1);
       corners_of(a);
       if (b != a) corners_of(b);
     }
   };
-  Key lo = cell_of(0, -0.1), hi = cell_of(0, 0.1);
-  for (int64_t i = 1; i < n; ++i) {
-    const Key a = cell_of(i, -0.1), b = cell_of(i, 0.1);
-    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], a[k]), hi[k] = std::max(hi[k], b[k]);
-  }
-  for (int k = 0; k < 3; ++k) hi[k] += offsets.back()[k];  // the last offset has every gridded bit set
+  // The lattice's bounding box: cell_of is monotone in each coordinate, so its extremes are the cells of the
+  // points' extremes; the last offset has every gridded bit set.
+  T low[3] = {points[0], points[1], points[2]}, high[3] = {points[0], points[1], points[2]};
+  for (int64_t i = 1; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      low[a] = std::min(low[a], points[3 * i + a]);
+      high[a] = std::max(high[a], points[3 * i + a]);
+    }
+  const Key lo = cell_of(low, -0.1);
+  Key hi = cell_of(high, 0.1);
+  for (int k = 0; k < 3; ++k) hi[k] += offsets.back()[k];
   double cells = 1;  // in double: a scattered cloud's box overflows int64
   for (int k = 0; k < 3; ++k) cells *= double(hi[k] - lo[k] + 1);
   std::vector<Key> keys;
