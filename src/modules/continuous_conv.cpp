@@ -18,6 +18,16 @@ at::Tensor extent_of(double radius, const at::Tensor& like) {
   return at::full({1, 1}, 2 * radius, like.options().requires_grad(false));
 }
 
+// dmcf::cconv of `kernel` over `neighbors` with the settings o (no offset, no input importance).
+at::Tensor cconv_over(const at::Tensor& kernel, const ContinuousConvOptions& o, const at::Tensor& inp_features,
+                      const at::Tensor& inp_positions, const at::Tensor& out_positions, const NeighborList& neighbors) {
+  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
+  return ops::cconv(kernel, out_positions, extent_of(o.radius(), kernel), at::zeros({3}, none.options()),
+                    inp_positions, inp_features, none, neighbors.index, neighbors.importance, neighbors.row_splits,
+                    o.align_corners(), o.coordinate_mapping(), o.normalize(), o.interpolation(),
+                    {neighbors.corner_cells, neighbors.corner_weights});
+}
+
 }  // namespace
 
 ContinuousConvImpl::ContinuousConvImpl(ContinuousConvOptions options_) : options(std::move(options_)) {
@@ -66,11 +76,7 @@ at::Tensor ContinuousConvImpl::convolve(const at::Tensor& inp_features, const at
     own = this->neighbors(inp_positions, out_positions);
     neighbors = &own;
   }
-  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
-  return ops::cconv(kernel, out_positions, extent_of(options.radius(), kernel), at::zeros({3}, none.options()),
-                    inp_positions, inp_features, none, neighbors->index, neighbors->importance, neighbors->row_splits,
-                    options.align_corners(), options.coordinate_mapping(), options.normalize(),
-                    options.interpolation(), {neighbors->corner_cells, neighbors->corner_weights});
+  return cconv_over(kernel, options, inp_features, inp_positions, out_positions, *neighbors);
 }
 
 at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& b, const at::Tensor& a_features,
@@ -83,7 +89,9 @@ at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& 
     throw std::invalid_argument("forward_parts: expected two layers with the same settings and no normalisation");
   const int64_t ca = x.in_channels(), cb = y.in_channels(), oa = x.out_channels(), ob = y.out_channels();
   const auto& k = x.kernel_size();
-  const auto zeros = [&](int64_t rows, int64_t cols) { return at::zeros({k[0], k[1], k[2], rows, cols}, a.kernel.options()); };
+  const auto zeros = [&](int64_t rows, int64_t cols) {
+    return at::zeros({k[0], k[1], k[2], rows, cols}, a.kernel.options());
+  };
   // [D, H, W, ca + cb, oa + ob]: a's kernel top left, b's bottom right.
   const at::Tensor kernel =
       at::cat({at::cat({a.kernel, zeros(ca, ob)}, 4), at::cat({zeros(cb, oa), b.kernel}, 4)}, 3);
@@ -91,13 +99,11 @@ at::Tensor forward_parts(const ContinuousConvImpl& a, const ContinuousConvImpl& 
   const at::Tensor features = at::cat({at::cat({a_features, at::zeros({a_features.size(0), cb}, fopts)}, 1),
                                        at::cat({at::zeros({b_features.size(0), ca}, fopts), b_features}, 1)},
                                       0);
-  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
-  const at::Tensor out = ops::cconv(kernel, out_positions, extent_of(x.radius(), kernel), at::zeros({3}, none.options()),
-                                    inp_positions, features, none, list.index, list.importance, list.row_splits,
-                                    x.align_corners(), x.coordinate_mapping(), false, x.interpolation(),
-                                    {list.corner_cells, list.corner_weights});
+  const at::Tensor out = cconv_over(kernel, x, features, inp_positions, out_positions, list);
   if (!a.bias.defined() && !b.bias.defined()) return out;
-  const auto bias_of = [&](const at::Tensor& bias, int64_t n) { return bias.defined() ? bias : at::zeros({n}, none.options()); };
+  const auto bias_of = [&](const at::Tensor& bias, int64_t n) {
+    return bias.defined() ? bias : at::zeros({n}, a.kernel.options().requires_grad(false));
+  };
   return out + at::cat({bias_of(a.bias, oa), bias_of(b.bias, ob)});
 }
 

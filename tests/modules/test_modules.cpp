@@ -80,7 +80,8 @@ TEST_CASE("forward_parts: two layers over the parts of one point set equal the t
   const at::Tensor want = at::cat({a->forward(fa, pa, out), b->forward(fb, pb, out)}, 1);
   const at::Tensor w = at::randn_like(want);
   (want * w).sum().backward();
-  const at::Tensor want_ka = a->kernel.grad().clone(), want_kb = b->kernel.grad().clone(), want_bb = b->bias.grad().clone();
+  const at::Tensor want_ka = a->kernel.grad().clone(), want_kb = b->kernel.grad().clone();
+  const at::Tensor want_bb = b->bias.grad().clone();
   const at::Tensor want_fa = fa.grad().clone(), want_fb = fb.grad().clone();
   for (auto* p : {&a->kernel, &b->kernel, &b->bias}) p->grad().zero_();
   fa.grad().zero_();
