@@ -24,7 +24,7 @@ class AsccFunction : public torch::autograd::Function<AsccFunction> {
     ctx->saved_data["coordinate_mapping"] = coordinate_mapping;
     ctx->saved_data["interpolation"] = interpolation;
     return ops::ascc(filters, positions, extents, features, neighbors_index, neighbors_importance,
-                     neighbors_row_splits, align_corners, std::string(coordinate_mapping), std::string(interpolation));
+                     neighbors_row_splits, align_corners, coordinate_mapping, interpolation);
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {

@@ -498,7 +498,8 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
 // as much as 4 multiply-adds of Eigen's GEMM while H stays in cache (2.4 MB) and 24 once it does not
 // (32 MB). So the im2col wins for coarse-to-fine convolutions (15k rows from 4k sources, 8 -> 32: 2.5
 // against 9.1 ms; from 289 sources, 4 -> 32: 1.6 against 2.3 ms), transform-first for ascc with 2 or 3
-// outputs (2D 15k points 32 -> 2: 4.9 against 5.9 ms; 3D kernel 6^3 32 -> 3: 11 against 20).
+// outputs (2D 15k points 32 -> 2: 4.9 against 5.9 ms; 3D kernel 6^3 32 -> 3: 11 against 20), where the direct
+// products (direct_cost, below) now beat both.
 template <typename T>
 double im2col_cost(int64_t live, int64_t rows, int cells, int cin, int cout, bool pairs) {
   const double touched = std::min(double(live), double(rows) * cells);
