@@ -38,7 +38,7 @@ at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, cons
   const auto interp = parse_interpolation(op, interpolation);
   const AsccInputs in(filters, positions, extents, features, neighbors_index, neighbors_importance,
                       neighbors_row_splits);
-  at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
+  at::Tensor out = at::empty({s.num_out, s.cout}, filters.options());
   AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::ascc", [&] {
     using T = scalar_t;
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, at::Tensor());
@@ -47,7 +47,7 @@ at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, cons
       const T* f = in.features.data_ptr<T>();
       const EdgeFeatures<T> pair{FeatureMode::Sum, f, f, static_cast<int>(s.cin), s.num_inp};
       apply(in.list<Index>(), in.corners<T, Index>(g), pair, g.num_cells(), in.filters.data_ptr<T>(),
-            static_cast<int>(s.cout), out.data_ptr<T>());
+            static_cast<int>(s.cout), out.data_ptr<T>(), Write::Set);
     });
   });
   return out;
@@ -67,7 +67,7 @@ std::tuple<at::Tensor, at::Tensor> ascc_backward_cpu(
                       neighbors_row_splits);
   const at::Tensor grad = grad_output.contiguous();
   at::Tensor grad_features, grad_filters;
-  if (need_features_grad) grad_features = at::zeros({s.num_inp, s.cin}, filters.options());
+  if (need_features_grad) grad_features = at::empty({s.num_inp, s.cin}, filters.options());
   if (need_filters_grad) grad_filters = at::zeros(filters.sizes(), filters.options());
   if (!need_features_grad && !need_filters_grad) return {grad_features, grad_filters};
   AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::ascc_backward", [&] {
@@ -83,10 +83,10 @@ std::tuple<at::Tensor, at::Tensor> ascc_backward_cpu(
         const at::Tensor wt = transposed_filters(in.filters);
         T* df = grad_features.data_ptr<T>();
         apply(list, corners, EdgeFeatures<T>{FeatureMode::Row, nullptr, grad.data_ptr<T>(), cout, 0}, cells,
-              wt.data_ptr<T>(), cin, df);
+              wt.data_ptr<T>(), cin, df, Write::Set);
         const InvertedLists inv = invert(list, s.num_inp);
         apply(inv.view(), corners, EdgeFeatures<T>{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out}, cells,
-              wt.data_ptr<T>(), cin, df);
+              wt.data_ptr<T>(), cin, df, Write::Add);
       }
       if (need_filters_grad) {
         const T* f = in.features.data_ptr<T>();

@@ -55,7 +55,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
   const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
-  at::Tensor out = at::zeros({s.num_out, s.cout}, filters.options());
+  at::Tensor out = at::empty({s.num_out, s.cout}, filters.options());
   AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::cconv", [&] {
     using T = scalar_t;
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
@@ -65,7 +65,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
       apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
-            out.data_ptr<T>());
+            out.data_ptr<T>(), Write::Set);
     });
   });
   return out;
@@ -91,7 +91,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
                        neighbors_importance, neighbors_row_splits);
   const at::Tensor grad = grad_output.contiguous();
   at::Tensor grad_features, grad_filters;
-  if (need_features_grad) grad_features = at::zeros({s.num_inp, s.cin}, filters.options());
+  if (need_features_grad) grad_features = at::empty({s.num_inp, s.cin}, filters.options());
   if (need_filters_grad) grad_filters = at::zeros(filters.sizes(), filters.options());
   if (!need_features_grad && !need_filters_grad) return {grad_features, grad_filters};
   AT_DISPATCH_FLOATING_TYPES(filters.scalar_type(), "dmcf::cconv_backward", [&] {
@@ -110,7 +110,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
         // The transposed convolution: over the inverted lists, same corners, filters as [cells, Cout, Cin].
         const at::Tensor wt = transposed_filters(in.filters);
         const EdgeFeatures<T> f{FeatureMode::Source, grad.data_ptr<T>(), nullptr, cout, s.num_out};
-        apply(inv.view(), corners, f, cells, wt.data_ptr<T>(), cin, grad_features.data_ptr<T>());
+        apply(inv.view(), corners, f, cells, wt.data_ptr<T>(), cin, grad_features.data_ptr<T>(), Write::Set);
       }
       if (by_source) {
         // The same sum: the im2col of grad_output over the inverted lists times the input features, which

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -92,8 +93,13 @@ namespace detail {
 constexpr int kCornerChunk = 256;
 
 // Below this much work a parallel region costs more than it saves (and, on a loaded machine, waits for
-// descheduled threads): such calls run on the calling thread.
+// descheduled threads): such calls run on the calling thread. kSerialWork is in the multiply-adds of the
+// cost models below (im2col_cost, direct_cost), kSerialEdges in edges mapped to corners. With the
+// fixed-width direct products (apply_direct), a call of the bench lattice's coarsest convolutions (2,304
+// points; 169 -> 79, 4 -> 4, 2,000 edges) took 0.114 ms on two threads, 0.025 ms on one.
 constexpr int64_t kSerialRows = 4096;
+constexpr double kSerialWork = 1 << 18;
+constexpr int64_t kSerialEdges = 4096;
 
 template <impl::Mapping M, typename T>
 void map_chunk(int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
@@ -221,7 +227,7 @@ void compute_corners_into(const FilterGeometry<T>& geometry, int64_t rows, const
   }
   constexpr int kChunk = detail::kCornerChunk;
   const int64_t chunks = (num_edges + kChunk - 1) / kChunk;
-#pragma omp parallel if (chunks > 1)
+#pragma omp parallel if (num_edges > detail::kSerialEdges)
   {
     alignas(64) T x[kChunk], y[kChunk], z[kChunk], ex[kChunk], ey[kChunk], ez[kChunk], scale[kChunk];
 #pragma omp for schedule(static)
@@ -373,6 +379,77 @@ inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& c
   }
 }
 
+// kC values of T as vectors of GCC's (and Clang's) vector extension, at most 64 bytes each: the loops over
+// them stay in registers where arrays of kC scalars, even with fixed sizes, were kept in memory.
+template <typename T, int kC>
+struct Vectors {
+  static constexpr int kLanes = std::min<int>(64 / sizeof(T), kC % 16 == 0 ? 16 : kC % 8 == 0 ? 8 : 4);
+  static_assert(kC % kLanes == 0, "kC: a multiple of 4");
+  static constexpr int kCount = kC / kLanes;
+  typedef T Vec __attribute__((vector_size(kLanes * sizeof(T))));
+  static Vec load(const T* p) {
+    Vec v;
+    std::memcpy(&v, p, sizeof(Vec));
+    return v;
+  }
+  static void store(T* p, const Vec& v) { std::memcpy(p, &v, sizeof(Vec)); }
+};
+
+// The corners of row r's edges added into dest(cell) (kC values each), in runs: consecutive edges whose
+// kPer corners hit the same cells (sources within one kernel cell of each other: at coarse scales a cell
+// spans several neighbour spacings) are summed in vector registers, and each run updates its cells once.
+// A read-modify-write of the block per corner had bound the fill of fine-to-coarse convolutions: on the
+// bench lattice's 15k points (2 threads), 15k -> 289, 32 -> 4 (3.5 edges per run): 1.42-1.46 -> 0.68-0.71 ms;
+// 15k -> 1089, 32 -> 8 (1.8 per run): 1.65-1.73 -> 1.04-1.11 ms; 15k -> 3969, 32 -> 16 (1.03 per run):
+// 2.60-2.88 -> 2.29-2.61 ms; scale 0 and coarse-to-fine unchanged within the noise. Zero weights add zeros.
+template <int kC, int kPer, typename T, typename Index, typename Dest>
+void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                         int64_t r, Dest&& dest) {
+  using V = Vectors<T, kC>;
+  using Vec = typename V::Vec;
+  constexpr int kLanes = V::kLanes, kVecs = V::kCount;
+  const auto load = V::load;
+  Vec own[kVecs] = {};
+  if (f.row)
+    for (int v = 0; v < kVecs; ++v) own[v] = load(f.row + r * kC + v * kLanes);
+  const int64_t end = list.splits[r + 1];
+  int64_t e = list.splits[r];
+  while (e < end) {
+    int32_t run[kPer];
+    std::copy_n(corners.cell + list.id(e) * kPer, kPer, run);
+    Vec acc[kPer][kVecs] = {};
+    bool same;
+    do {
+      const T* w = corners.weight + list.id(e) * kPer;
+      Vec x[kVecs];
+      for (int v = 0; v < kVecs; ++v) {
+        x[v] = f.mode == FeatureMode::Row ? own[v] : load(f.src + int64_t(list.src[e]) * kC + v * kLanes);
+        if (f.mode == FeatureMode::Sum) x[v] += own[v];
+      }
+      for (int k = 0; k < kPer; ++k)
+        for (int v = 0; v < kVecs; ++v) acc[k][v] += w[k] * x[v];
+      same = ++e < end;
+      for (int k = 0; k < kPer && same; ++k) same = corners.cell[list.id(e) * kPer + k] == run[k];
+    } while (same);
+    for (int k = 0; k < kPer; ++k) {
+      T* d = dest(run[k]);
+      for (int v = 0; v < kVecs; ++v) V::store(d + v * kLanes, load(d + v * kLanes) + acc[k][v]);
+    }
+  }
+}
+
+// add_corners_in_runs for the corners of linear interpolation (2D kernels: 4 per edge, 3D: 8); false (nothing
+// done) for other counts and widths, which take for_each_corner.
+template <int kC, typename T, typename Index, typename Dest>
+bool add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                         int64_t r, Dest&& dest) {
+  if constexpr (kC > 0 && kC % 4 == 0) {
+    if (corners.per_edge == 4) return add_corners_in_runs<kC, 4>(list, corners, f, r, dest), true;
+    if (corners.per_edge == 8) return add_corners_in_runs<kC, 8>(list, corners, f, r, dest), true;
+  }
+  return false;
+}
+
 // 64-byte aligned storage: the fill's vector updates then never straddle two cache lines.
 template <typename T>
 struct CacheLineAllocator {
@@ -415,12 +492,15 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     for (int64_t rl = 0; rl < count; ++rl) {
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * cells * C;
-      for_each_corner<kC>(list, corners, f, r,
-                          [&](int32_t cell, T w, const T* x) { add_scaled<kC>(C, w, x, row + int64_t(cell) * C); });
+      if (!add_corners_in_runs<kC>(list, corners, f, r, [&](int32_t cell) { return row + int64_t(cell) * C; }))
+        for_each_corner<kC>(list, corners, f, r, [&](int32_t cell, T w, const T* x) {
+          add_scaled<kC>(C, w, x, row + int64_t(cell) * C);
+        });
     }
     return;
   }
-  // Pass 1: which (row, cell) pairs are touched, counted per cell.
+  // Pass 1: which (row, cell) pairs are touched, counted per cell; corners of weight zero count too, as
+  // add_corners_in_runs adds their zeros.
   b.slot_of.assign(count * cells, -1);
   b.touched.clear();
   b.cell_start.assign(cells + 1, 0);
@@ -429,7 +509,6 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
       const int64_t id = list.id(e) * per;
       for (int k = 0; k < per; ++k) {
-        if (corners.weight[id + k] == T(0)) continue;
         const int32_t key = static_cast<int32_t>(rl * cells + corners.cell[id + k]);
         if (b.slot_of[key] == -1) {
           b.slot_of[key] = 0;
@@ -452,9 +531,11 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.a.assign(b.touched.size() * C, T(0));
   for (int64_t rl = 0; rl < count; ++rl) {
     const int32_t* slot = b.slot_of.data() + rl * cells;
-    for_each_corner<kC>(list, corners, f, first + rl, [&](int32_t cell, T w, const T* x) {
-      add_scaled<kC>(C, w, x, b.a.data() + int64_t(slot[cell]) * C);
-    });
+    if (!add_corners_in_runs<kC>(list, corners, f, first + rl,
+                                 [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; }))
+      for_each_corner<kC>(list, corners, f, first + rl, [&](int32_t cell, T w, const T* x) {
+        add_scaled<kC>(C, w, x, b.a.data() + int64_t(slot[cell]) * C);
+      });
   }
 }
 
@@ -473,10 +554,17 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
   }
 }
 
-// Non-zero corner weights: an upper bound of the touched (row, cell) pairs.
+// Non-zero corner weights (an upper bound of the touched (row, cell) pairs), estimated from an evenly spread
+// sample of 4,096 corners: the count only steers the choice of strategy, and counting all of them on one
+// thread (~0.05 ms for each of DMCF's 15k-point lists, 41 calls a step) left the other threads waiting.
 template <typename T>
 int64_t live_corners(const EdgeCorners<T>& corners) {
-  return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
+  constexpr int64_t kSample = 4096;
+  if (corners.size <= kSample)
+    return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
+  int64_t live = 0;
+  for (int64_t i = 0; i < kSample; ++i) live += corners.weight[i * corners.size / kSample] != T(0);
+  return live * corners.size / kSample;
 }
 
 // Dense im2col when the corners of an average row cover at least half of the cells.
@@ -616,7 +704,7 @@ void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, co
   for (int k = 0; k < cells; ++k)
     for (int c = 0; c < C; ++c)
       for (int o = 0; o < cout; ++o) wt[(int64_t(k) * cout + o) * C + c] = filters[(int64_t(k) * C + c) * cout + o];
-  const bool parallel = direct_cost(corners.size, C, cout) > double(1 << 16);
+  const bool parallel = direct_cost(corners.size, C, cout) > kSerialWork;
 #pragma omp parallel if (parallel)
   {
     constexpr int kAcc = kC > 0 && kOut > 0 ? kC * kOut : 1;
@@ -647,7 +735,10 @@ template <int kOut, typename T, typename Index>
 void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
                   const T* filters, int cout, T* out) {
   switch (f.channels) {
+    case 4: return apply_direct<4, kOut>(list, corners, f, cells, filters, cout, out);
+    case 8: return apply_direct<8, kOut>(list, corners, f, cells, filters, cout, out);
     case 16: return apply_direct<16, kOut>(list, corners, f, cells, filters, cout, out);
+    case 24: return apply_direct<24, kOut>(list, corners, f, cells, filters, cout, out);
     case 32: return apply_direct<32, kOut>(list, corners, f, cells, filters, cout, out);
     default: return apply_direct<0, 0>(list, corners, f, cells, filters, cout, out);
   }
@@ -672,27 +763,40 @@ bool reads_few_sources(const EdgeCorners<T>& corners, int64_t rows, int64_t sour
   return detail::prefer_by_source(detail::live_corners(corners), rows, sources, cells);
 }
 
-// out[r] += sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
+// How apply() writes its output: Set overwrites it (whatever the memory held: the operators allocate it
+// uninitialised, and the dense im2col's GEMM writes it once instead of adding to zeros), Add adds to it.
+enum class Write { Set, Add };
+
+// out[r] (+)= sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
 // filters: [cells, C, cout] row-major; out: [rows, cout].
 template <typename T, typename Index>
 void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-           const T* filters, int cout, T* out) {
+           const T* filters, int cout, T* out, Write write) {
   using Mat = detail::RowMajor<T>;
   const int C = f.channels;
-  if (list.rows == 0 || C == 0 || cout == 0) return;
+  const auto clear = [&] {
+    if (write == Write::Set) std::fill(out, out + list.rows * cout, T(0));
+  };
+  if (list.rows == 0 || cout == 0) return;
+  if (C == 0) return clear();
   const int64_t live = detail::live_corners(corners);
   // Pair features (ascc) transform once when rows and sources are one point set: H then serves both ends.
   const bool pairs = f.mode == FeatureMode::Sum;
   const bool transformable = f.mode == FeatureMode::Source || (pairs && f.row == f.src && f.sources == list.rows);
   const double im2col = detail::im2col_cost<T>(live, list.rows, cells, C, cout, pairs);
   const double transform = transformable ? detail::transform_cost<T>(live, f.sources, cells, C, cout, pairs) : INFINITY;
-  if (cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform))
+  if (cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform)) {
+    clear();
     return detail::apply_direct(list, corners, f, cells, filters, cout, out);
-  if (transform < im2col) return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
+  }
+  if (transform < im2col) {
+    clear();
+    return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
+  }
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
-#pragma omp parallel if (blocks > 1)
+#pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
     detail::Block<T>& b = detail::thread_block<T>();
     std::vector<T> tmp;
@@ -703,9 +807,10 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
         const int64_t k = int64_t(cells) * C;
-        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, true);
+        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, write == Write::Add);
         continue;
       }
+      if (write == Write::Set) o.setZero();
       for (int k = 0; k < cells; ++k) {
         const int32_t s0 = b.cell_start[k], m = b.cell_start[k + 1] - s0;
         if (m == 0) continue;

@@ -31,12 +31,15 @@ void check_against_naive(const at::Tensor& filters, const at::Tensor& feats, con
   CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
 }
 
+// zero_every > 0: every zero_every-th edge gets importance 0 (corners of weight zero).
 void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks,
-                int64_t cin = 3, int64_t cout = 4) {
+                int64_t cin = 3, int64_t cout = 4, int64_t zero_every = 0) {
   const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, radius, false, true);
   INFO(out_pos.size(0) << " outputs from " << inp_pos.size(0) << " inputs, " << nb.index.numel() << " edges");
   REQUIRE(nb.index.numel() > 0);
-  const at::Tensor importance = dmcf::naive::window_poly6(nb.distances / (radius * radius));
+  at::Tensor importance = dmcf::naive::window_poly6(nb.distances / (radius * radius));
+  if (zero_every > 0)
+    importance = importance * (at::arange(importance.size(0), f64()).remainder(zero_every) != 0).to(at::kDouble);
   const at::Tensor extents = at::full({1, 1}, 2 * radius, f64()), offset = at::zeros({3}, f64());
   const at::Tensor imp = at::rand({inp_pos.size(0)}, f64());
   at::manual_seed(3);
@@ -90,10 +93,18 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   // Few rows, many sources: dense forward; transform-first feature gradient, by-source filter gradient.
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 7, 8);  // dense, DMCF's fluid features (a fixed-size fill of 7)
+  // Fine-to-coarse with DMCF's widths: the fill sums runs of edges in registers; narrow outputs take the
+  // direct products of fixed widths.
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 32, 16);
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 24, 4);
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 8, 4);
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 11, 16);  // DMCF's preprocessing: fluid and boundary features side by side
   check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 8);  // the same with widths the fill has fixed-size loops for
+  check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 16, 3);  // sparse, with corners of weight zero
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16, 3);  // dense, the same
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4});
+  check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16);  // runs of 8 corners per edge
 }
