@@ -94,9 +94,9 @@ constexpr int kCornerChunk = 256;
 
 // Below this much work a parallel region costs more than it saves (and, on a loaded machine, waits for
 // descheduled threads): such calls run on the calling thread. kSerialWork is in the multiply-adds of the
-// cost models below (im2col_cost, direct_cost), kSerialEdges in edges mapped to corners. With the
-// fixed-width direct products (apply_direct), a call of the bench lattice's coarsest convolutions (2,304
-// points; 169 -> 79, 4 -> 4, 2,000 edges) took 0.114 ms on two threads, 0.025 ms on one.
+// cost models below (im2col_cost, direct_cost), kSerialEdges in edges mapped to corners. A call of the bench
+// lattice's coarsest convolutions (2,304 points; 169 -> 79, 4 -> 4, 2,000 edges) took 0.114 ms on two threads
+// with runtime widths, and takes 0.025 ms on one with apply_direct's fixed widths.
 constexpr int64_t kSerialRows = 4096;
 constexpr double kSerialWork = 1 << 18;
 constexpr int64_t kSerialEdges = 4096;
