@@ -241,6 +241,15 @@ void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
     fail(op, "corner_cells", "device " + filters.device().str() + " (as filters)", cells->device().str());
   check_shape(op, "corner_weights", *weights, {num_edges, per_edge}, meaning.c_str());
   check_like(op, "corner_weights", *weights, filters, "filters");
+  // The CPU engine indexes its im2col rows with the cells, zero weights included.
+  if (cells->is_cpu() && cells->numel() > 0) {
+    const auto [lo, hi] = at::aminmax(*cells);
+    const int64_t mn = lo.item<int64_t>(), mx = hi.item<int64_t>();
+    const int64_t num_cells = filters.size(0) * filters.size(1) * filters.size(2);
+    if (mn < 0 || mx >= num_cells)
+      fail(op, "corner_cells", "values in [0, " + std::to_string(num_cells) + ") (the kernel's cells)",
+           "values in [" + std::to_string(mn) + ", " + std::to_string(mx) + "]");
+  }
 }
 
 ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,

@@ -562,8 +562,9 @@ int64_t live_corners(const EdgeCorners<T>& corners) {
   constexpr int64_t kSample = 4096;
   if (corners.size <= kSample)
     return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
-  int64_t live = 0;
-  for (int64_t i = 0; i < kSample; ++i) live += corners.weight[i * corners.size / kSample] != T(0);
+  int64_t live = 0;  // the offset i % per_edge keeps a stride that is a multiple of per_edge off one corner
+  for (int64_t i = 0; i < kSample; ++i)
+    live += corners.weight[std::min(i * corners.size / kSample + i % corners.per_edge, corners.size - 1)] != T(0);
   return live * corners.size / kSample;
 }
 

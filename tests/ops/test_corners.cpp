@@ -89,6 +89,13 @@ TEST_CASE("cconv with given corners refuses malformed ones, conv_corners malform
   CHECK_THROWS_WITH(call({c.cells.slice(0, 1), c.weights.slice(0, 1)}),
                     Contains("corner_cells") && Contains("edges x 4 corners"));
   CHECK_THROWS_WITH(call({c.cells.to(at::kLong), c.weights}), Contains("corner_cells") && Contains("int32"));
+  // A cell outside the kernel is refused even where its weight is zero (the engine reads it regardless).
+  at::Tensor outside = c.cells.clone(), unweighted = c.weights.clone();
+  outside.view({-1})[0] = 64;
+  unweighted.view({-1})[0] = 0;
+  CHECK_THROWS_WITH(call({outside, unweighted}), Contains("corner_cells") && Contains("values in [0, 64)"));
+  outside.view({-1})[0] = -1;
+  CHECK_THROWS_WITH(call({outside, unweighted}), Contains("corner_cells") && Contains("[-1,"));
   CHECK_THROWS_WITH(call({c.cells, c.weights.to(at::kDouble)}), Contains("corner_weights") && Contains("Float"));
   // 8 corners per edge are a 3D kernel's, not this 2D one's.
   CHECK_THROWS_WITH(call({c.cells.repeat({1, 2}), c.weights.repeat({1, 2})}), Contains("edges x 4 corners"));
