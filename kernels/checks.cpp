@@ -1,10 +1,12 @@
 #include "checks.h"
 
 #include <ATen/ATen.h>
+#include <omp.h>
 
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dmcf {
@@ -14,6 +16,42 @@ std::string shape_of(const at::Tensor& t) {
   std::ostringstream s;
   s << t.sizes();
   return s.str();
+}
+
+// Smallest and largest value of a non-empty int32 or int64 tensor, copied to the host if it is elsewhere: one
+// pass over the raw values, written so that GCC 12 vectorises it (std::min/max under omp simd ran scalar).
+// at::aminmax and its two item() calls took 4 us for a 2,304-particle list's 30k edges and 12 us for its
+// 117k corner cells; DMCF's step checks ~100 such tensors.
+template <typename I>
+std::pair<int64_t, int64_t> range_of(const I* v, int64_t n) {
+  I mn = v[0], mx = v[0];
+  for (int64_t i = 0; i < n; ++i) {
+    mn = v[i] < mn ? v[i] : mn;
+    mx = v[i] > mx ? v[i] : mx;
+  }
+  return {mn, mx};
+}
+
+// Above 64k values each thread takes a slice (one thread ran DMCF's 15k-particle lists slower than aminmax's
+// two).
+template <typename I>
+std::pair<int64_t, int64_t> range_on_threads(const I* v, int64_t n) {
+  std::vector<std::pair<int64_t, int64_t>> part(omp_get_max_threads(), range_of(v, 1));
+#pragma omp parallel if (n > (1 << 16))
+  {
+    const int64_t t = omp_get_thread_num(), k = omp_get_num_threads();
+    const int64_t lo = n * t / k, hi = n * (t + 1) / k;
+    if (hi > lo) part[t] = range_of(v + lo, hi - lo);
+  }
+  std::pair<int64_t, int64_t> r = part[0];
+  for (const auto& p : part) r = {std::min(r.first, p.first), std::max(r.second, p.second)};
+  return r;
+}
+
+std::pair<int64_t, int64_t> value_range(const at::Tensor& t) {
+  const at::Tensor c = t.cpu().contiguous();
+  return c.scalar_type() == at::kInt ? range_on_threads(c.data_ptr<int32_t>(), c.numel())
+                                     : range_on_threads(c.data_ptr<int64_t>(), c.numel());
 }
 
 [[noreturn]] void fail(const char* op, const char* arg, const std::string& expected, const std::string& got) {
@@ -121,8 +159,7 @@ int64_t check_lists(const char* op, const at::Tensor& index, const at::Tensor& s
            "entry " + std::to_string(r + 1) + " = " + std::to_string(sp[r + 1]) + " < entry " + std::to_string(r) +
                " = " + std::to_string(sp[r]));
   if (num_edges > 0) {
-    const auto [lo, hi] = at::aminmax(index);
-    const int64_t mn = lo.item<int64_t>(), mx = hi.item<int64_t>();
+    const auto [mn, mx] = value_range(index);
     if (mn < 0 || mx >= num_sources)
       fail(op, "neighbors_index", "values in [0, " + std::to_string(num_sources) + ") (number of input points)",
            "values in [" + std::to_string(mn) + ", " + std::to_string(mx) + "]");
@@ -241,18 +278,9 @@ void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
     fail(op, "corner_cells", "device " + filters.device().str() + " (as filters)", cells->device().str());
   check_shape(op, "corner_weights", *weights, {num_edges, per_edge}, meaning.c_str());
   check_like(op, "corner_weights", *weights, filters, "filters");
-  // The CPU engine indexes its im2col rows with the cells, zero weights included. One vectorised pass over the
-  // raw values: at::aminmax and its two item() calls took 12 us for a 2,304-particle list's 117k cells (this
-  // loop ~5 us, written so that GCC 12 vectorises it: std::min/max under omp simd ran scalar, 110 us).
+  // The CPU engine indexes its im2col rows with the cells, zero weights included.
   if (cells->is_cpu() && cells->numel() > 0) {
-    const at::Tensor c = cells->contiguous();
-    const int32_t* v = c.data_ptr<int32_t>();
-    const int64_t n = c.numel();
-    int32_t mn = v[0], mx = v[0];
-    for (int64_t i = 0; i < n; ++i) {
-      mn = v[i] < mn ? v[i] : mn;
-      mx = v[i] > mx ? v[i] : mx;
-    }
+    const auto [mn, mx] = value_range(*cells);
     const int64_t num_cells = filters.size(0) * filters.size(1) * filters.size(2);
     if (mn < 0 || mx >= num_cells)
       fail(op, "corner_cells", "values in [0, " + std::to_string(num_cells) + ") (the kernel's cells)",

@@ -562,10 +562,14 @@ int64_t live_corners(const EdgeCorners<T>& corners) {
   constexpr int64_t kSample = 4096;
   if (corners.size <= kSample)
     return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
-  int64_t live = 0;  // the offset i % per_edge keeps a stride that is a multiple of per_edge off one corner
-  for (int64_t i = 0; i < kSample; ++i)
-    live += corners.weight[std::min(i * corners.size / kSample + i % corners.per_edge, corners.size - 1)] != T(0);
-  return live * corners.size / kSample;
+  // Corner i * size / 4096 plus i modulo the corners per edge (a stride that is a multiple of per_edge would
+  // read one corner of every edge), by shifts and a counter: a 64-bit division per sample made the estimate
+  // ~35 us a call.
+  static_assert(kSample == 1 << 12, "the shift below");
+  int64_t live = 0;
+  for (int64_t i = 0, k = 0; i < kSample; ++i, k = k + 1 == corners.per_edge ? 0 : k + 1)
+    live += corners.weight[std::min(((i * corners.size) >> 12) + k, corners.size - 1)] != T(0);
+  return (live * corners.size) >> 12;
 }
 
 // Dense im2col when the corners of an average row cover at least half of the cells.
