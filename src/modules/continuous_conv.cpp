@@ -2,7 +2,13 @@
 
 #include <torch/nn/init.h>
 
+#include <c10/core/InferenceMode.h>
+
+#include <map>
+#include <mutex>
 #include <stdexcept>
+#include <tuple>
+#include <vector>
 
 #include "dmcf/ops.h"
 
@@ -14,16 +20,35 @@ void check_kernel_size(const char* layer, const std::vector<int64_t>& k) {
     throw std::invalid_argument(std::string(layer) + ": kernel_size: expected 3 positive sizes [D, H, W]");
 }
 
-at::Tensor extent_of(double radius, const at::Tensor& like) {
-  return at::full({1, 1}, 2 * radius, like.options().requires_grad(false));
+// A tensor of `shape` filled with `value`, of like's dtype and device: the constant inputs of the operator
+// calls (the extents, no offset, no input importance), made once and kept for the process. Three fresh ones
+// per call were 9 allocating ATen calls around each of a DMCF step's ~60 convolution and corner calls. Never
+// freed: a static tensor destroyed at exit could outlive LibTorch's allocators. Made outside inference mode,
+// so that a later training step may save them for backward.
+const at::Tensor& constant(const at::Tensor& like, std::vector<int64_t> shape, double value) {
+  using Key = std::tuple<int, int, int, std::vector<int64_t>, double>;
+  static std::mutex mutex;
+  static auto* cache = new std::map<Key, at::Tensor>();
+  const Key key{static_cast<int>(like.scalar_type()), static_cast<int>(like.device().type()), like.device().index(),
+                shape, value};
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache->find(key);
+  if (it == cache->end()) {
+    const c10::InferenceMode normal_tensors(false);
+    it = cache->emplace(key, at::full(shape, value, like.options().requires_grad(false))).first;
+  }
+  return it->second;
 }
+
+const at::Tensor& extent_of(double radius, const at::Tensor& like) { return constant(like, {1, 1}, 2 * radius); }
+const at::Tensor& no_offset(const at::Tensor& like) { return constant(like, {3}, 0); }
+const at::Tensor& none_like(const at::Tensor& like) { return constant(like, {0}, 0); }
 
 // dmcf::cconv of `kernel` over `neighbors` with the settings o (no offset, no input importance).
 at::Tensor cconv_over(const at::Tensor& kernel, const ContinuousConvOptions& o, const at::Tensor& inp_features,
                       const at::Tensor& inp_positions, const at::Tensor& out_positions, const NeighborList& neighbors) {
-  const at::Tensor none = at::empty({0}, kernel.options().requires_grad(false));
-  return ops::cconv(kernel, out_positions, extent_of(o.radius(), kernel), at::zeros({3}, none.options()),
-                    inp_positions, inp_features, none, neighbors.index, neighbors.importance, neighbors.row_splits,
+  return ops::cconv(kernel, out_positions, extent_of(o.radius(), kernel), no_offset(kernel), inp_positions,
+                    inp_features, none_like(kernel), neighbors.index, neighbors.importance, neighbors.row_splits,
                     o.align_corners(), o.coordinate_mapping(), o.normalize(), o.interpolation(),
                     {neighbors.corner_cells, neighbors.corner_weights});
 }
@@ -54,11 +79,10 @@ NeighborList ContinuousConvImpl::neighbors(const at::Tensor& inp_positions, cons
 void ContinuousConvImpl::add_corners(NeighborList& list, const at::Tensor& inp_positions,
                                      const at::Tensor& out_positions) const {
   if (!out_positions.is_cpu()) return;
-  const at::Tensor none = at::empty({0}, out_positions.options());
   const auto c = ops::conv_corners(options.kernel_size(), out_positions, extent_of(options.radius(), out_positions),
-                                   at::zeros({3}, none.options()), inp_positions, none, list.index, list.importance,
-                                   list.row_splits, options.align_corners(), options.coordinate_mapping(),
-                                   options.normalize(), options.interpolation());
+                                   no_offset(out_positions), inp_positions, none_like(out_positions), list.index,
+                                   list.importance, list.row_splits, options.align_corners(),
+                                   options.coordinate_mapping(), options.normalize(), options.interpolation());
   list.corner_cells = c.cells;
   list.corner_weights = c.weights;
 }
