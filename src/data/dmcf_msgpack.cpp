@@ -184,8 +184,13 @@ std::int64_t frame_id(const msgpack::object& frame) {
   const msgpack::object* o = map_get(frame, "frame_id");
   if (!o) return -1;
   Array a = decode_array(*o, "frame_id", false);
-  if (a.f64.size() != 1) throw std::runtime_error("key 'frame_id': expected one integer");
-  return std::int64_t(a.f64[0]);
+  // A value out of int64's range (or not finite) would make the conversion undefined: refused (the fuzzer
+  // found -1.7e55).
+  const double v = a.f64.size() == 1 ? a.f64[0] : NAN;
+  if (!(std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9.0e18))
+    throw std::runtime_error("key 'frame_id': expected one integer, got " +
+                             (a.f64.size() == 1 ? std::to_string(v) : std::to_string(a.f64.size()) + " values"));
+  return std::int64_t(v);
 }
 
 }  // namespace

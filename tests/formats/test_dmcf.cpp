@@ -1,6 +1,8 @@
 // DMCF msgpack.zst: the real canyon sample, frame_id restarts, box in the first frame, DMCF -> HDF5 -> DMCF.
 #include <msgpack.hpp>
 
+#include <cmath>
+
 #include "data/dataset.h"
 #include "data/formats.h"
 #include "formats_test_util.h"
@@ -20,6 +22,17 @@ void pack_f4(msgpack::packer<msgpack::sbuffer>& p, const std::vector<float>& v, 
   p.pack_bin(5), p.pack_bin_body("shape", 5), p.pack(shape);
   p.pack_bin(4), p.pack_bin_body("data", 4);
   p.pack_bin(std::uint32_t(v.size() * 4)), p.pack_bin_body(reinterpret_cast<const char*>(v.data()), std::uint32_t(v.size() * 4));
+}
+
+// A msgpack-numpy array of any dtype from its raw bytes; no shape: a numpy scalar ("nd": false).
+void pack_raw(msgpack::packer<msgpack::sbuffer>& p, const std::string& dtype, const std::string& bytes,
+              const std::vector<std::uint64_t>& shape) {
+  p.pack_map(shape.empty() ? 3 : 4);
+  p.pack_bin(2), p.pack_bin_body("nd", 2), shape.empty() ? p.pack_false() : p.pack_true();
+  p.pack_bin(4), p.pack_bin_body("type", 4), p.pack(dtype);
+  if (!shape.empty()) p.pack_bin(5), p.pack_bin_body("shape", 5), p.pack(shape);
+  p.pack_bin(4), p.pack_bin_body("data", 4);
+  p.pack_bin(std::uint32_t(bytes.size())), p.pack_bin_body(bytes.data(), std::uint32_t(bytes.size()));
 }
 
 }  // namespace
@@ -140,12 +153,7 @@ TEST_CASE("DMCF arrays in <f8, <i4 and <i8, and numpy scalars, convert to the mo
   msgpack::sbuffer buf;
   msgpack::packer<msgpack::sbuffer> p(buf);
   const auto raw_array = [&](const std::string& dtype, const std::string& bytes, std::vector<std::uint64_t> shape) {
-    p.pack_map(shape.empty() ? 3 : 4);
-    p.pack_bin(2), p.pack_bin_body("nd", 2), shape.empty() ? p.pack_false() : p.pack_true();
-    p.pack_bin(4), p.pack_bin_body("type", 4), p.pack(dtype);
-    if (!shape.empty()) p.pack_bin(5), p.pack_bin_body("shape", 5), p.pack(shape);
-    p.pack_bin(4), p.pack_bin_body("data", 4);
-    p.pack_bin(std::uint32_t(bytes.size())), p.pack_bin_body(bytes.data(), std::uint32_t(bytes.size()));
+    pack_raw(p, dtype, bytes, shape);
   };
   const double pos[6] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
   const std::int32_t m[2] = {2, 3};
@@ -162,4 +170,21 @@ TEST_CASE("DMCF arrays in <f8, <i4 and <i8, and numpy scalars, convert to the mo
   REQUIRE(trajs.size() == 1);
   CHECK(trajs[0].position == std::vector<float>{0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f});
   CHECK(trajs[0].mass == std::vector<float>{2.0f, 3.0f});
+}
+
+TEST_CASE("DMCF frame_id that is not an integer in int64's range is refused", "[data]") {
+  for (const double id : {-1.7e55, 1.5, double(NAN)}) {
+    INFO(id);
+    msgpack::sbuffer buf;
+    msgpack::packer<msgpack::sbuffer> p(buf);
+    const double pos[3] = {0.1, 0.2, 0.3};
+    p.pack_array(1);
+    p.pack_map(2);
+    p.pack(std::string("pos"));
+    pack_raw(p, "<f8", std::string(reinterpret_cast<const char*>(pos), sizeof pos), {1, 3});
+    p.pack(std::string("frame_id"));
+    pack_raw(p, "<f8", std::string(reinterpret_cast<const char*>(&id), 8), {});
+    CHECK_THROWS_WITH(decode_dmcf_frames(std::string_view(buf.data(), buf.size())),
+                      Catch::Contains("frame_id") && Catch::Contains("expected one integer"));
+  }
 }
