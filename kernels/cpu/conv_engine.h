@@ -438,16 +438,17 @@ void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corn
   }
 }
 
-// add_corners_in_runs for the corners of linear interpolation (2D kernels: 4 per edge, 3D: 8); false (nothing
-// done) for other counts and widths, which take for_each_corner.
+// The corners of row r's edges added into dest(cell) (the im2col fill): in runs for the corners of linear
+// interpolation (2D kernels: 4 per edge, 3D: 8) and widths a multiple of 4, one corner at a time otherwise.
 template <int kC, typename T, typename Index, typename Dest>
-bool add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                         int64_t r, Dest&& dest) {
+void add_row_corners(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int64_t r,
+                     Dest&& dest) {
   if constexpr (kC > 0 && kC % 4 == 0) {
-    if (corners.per_edge == 4) return add_corners_in_runs<kC, 4>(list, corners, f, r, dest), true;
-    if (corners.per_edge == 8) return add_corners_in_runs<kC, 8>(list, corners, f, r, dest), true;
+    if (corners.per_edge == 4) return add_corners_in_runs<kC, 4>(list, corners, f, r, dest);
+    if (corners.per_edge == 8) return add_corners_in_runs<kC, 8>(list, corners, f, r, dest);
   }
-  return false;
+  const int C = f.channels;
+  for_each_corner<kC>(list, corners, f, r, [&](int32_t cell, T w, const T* x) { add_scaled<kC>(C, w, x, dest(cell)); });
 }
 
 // 64-byte aligned storage: the fill's vector updates then never straddle two cache lines.
@@ -492,10 +493,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     for (int64_t rl = 0; rl < count; ++rl) {
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * cells * C;
-      if (!add_corners_in_runs<kC>(list, corners, f, r, [&](int32_t cell) { return row + int64_t(cell) * C; }))
-        for_each_corner<kC>(list, corners, f, r, [&](int32_t cell, T w, const T* x) {
-          add_scaled<kC>(C, w, x, row + int64_t(cell) * C);
-        });
+      add_row_corners<kC>(list, corners, f, r, [&](int32_t cell) { return row + int64_t(cell) * C; });
     }
     return;
   }
@@ -531,11 +529,8 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.a.assign(b.touched.size() * C, T(0));
   for (int64_t rl = 0; rl < count; ++rl) {
     const int32_t* slot = b.slot_of.data() + rl * cells;
-    if (!add_corners_in_runs<kC>(list, corners, f, first + rl,
-                                 [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; }))
-      for_each_corner<kC>(list, corners, f, first + rl, [&](int32_t cell, T w, const T* x) {
-        add_scaled<kC>(C, w, x, b.a.data() + int64_t(slot[cell]) * C);
-      });
+    add_row_corners<kC>(list, corners, f, first + rl,
+                        [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; });
   }
 }
 

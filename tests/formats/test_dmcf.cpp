@@ -152,20 +152,17 @@ TEST_CASE("DMCF -> HDF5 -> DMCF preserves every bit of canyon", "[data]") {
 TEST_CASE("DMCF arrays in <f8, <i4 and <i8, and numpy scalars, convert to the model's types", "[data]") {
   msgpack::sbuffer buf;
   msgpack::packer<msgpack::sbuffer> p(buf);
-  const auto raw_array = [&](const std::string& dtype, const std::string& bytes, std::vector<std::uint64_t> shape) {
-    pack_raw(p, dtype, bytes, shape);
-  };
   const double pos[6] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
   const std::int32_t m[2] = {2, 3};
   const std::int64_t id = 0;
   p.pack_array(1);
   p.pack_map(3);
   p.pack(std::string("pos"));
-  raw_array("<f8", std::string(reinterpret_cast<const char*>(pos), sizeof pos), {2, 3});
+  pack_raw(p, "<f8", std::string(reinterpret_cast<const char*>(pos), sizeof pos), {2, 3});
   p.pack(std::string("m"));
-  raw_array("<i4", std::string(reinterpret_cast<const char*>(m), sizeof m), {2});
+  pack_raw(p, "<i4", std::string(reinterpret_cast<const char*>(m), sizeof m), {2});
   p.pack(std::string("frame_id"));
-  raw_array("<i8", std::string(reinterpret_cast<const char*>(&id), 8), {});
+  pack_raw(p, "<i8", std::string(reinterpret_cast<const char*>(&id), 8), {});
   const auto trajs = decode_dmcf_frames(std::string_view(buf.data(), buf.size()));
   REQUIRE(trajs.size() == 1);
   CHECK(trajs[0].position == std::vector<float>{0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f});
