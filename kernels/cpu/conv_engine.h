@@ -379,11 +379,22 @@ inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& c
   }
 }
 
-// kC values of T as vectors of GCC's (and Clang's) vector extension, at most 64 bytes each: the loops over
+// The target's vector registers: their width in bytes and their number. GCC's vector extension lowers a
+// vector wider than the registers through the stack (64-byte vectors on AVX2 ran the fill 9x slower).
+#if defined(__AVX512F__)
+constexpr int kVectorBytes = 64, kVectorRegisters = 32;
+#elif defined(__AVX__)
+constexpr int kVectorBytes = 32, kVectorRegisters = 16;
+#else
+constexpr int kVectorBytes = 16, kVectorRegisters = 16;
+#endif
+
+// kC values of T as vectors of GCC's (and Clang's) vector extension, at most a register each: the loops over
 // them stay in registers where arrays of kC scalars, even with fixed sizes, were kept in memory.
 template <typename T, int kC>
 struct Vectors {
-  static constexpr int kLanes = std::min<int>(64 / sizeof(T), kC % 16 == 0 ? 16 : kC % 8 == 0 ? 8 : 4);
+  static constexpr int kLanes =
+      std::min<int>(kVectorBytes / sizeof(T), kC % 16 == 0 ? 16 : kC % 8 == 0 ? 8 : 4);
   static_assert(kC % kLanes == 0, "kC: a multiple of 4");
   static constexpr int kCount = kC / kLanes;
   typedef T Vec __attribute__((vector_size(kLanes * sizeof(T))));
@@ -395,6 +406,16 @@ struct Vectors {
   static void store(T* p, const Vec& v) { std::memcpy(p, &v, sizeof(Vec)); }
 };
 
+// The vectors of kC channels that add_corners_in_runs sums at once: kPer accumulators each plus the edge's
+// and the row's feature must fit the registers (AVX-512 takes DMCF's 32 channels in one pass, AVX2 in two
+// passes of 16 for 2D kernels, four of 8 for 3D).
+template <typename T, int kC, int kPer>
+constexpr int run_vectors() {
+  int n = Vectors<T, kC>::kCount;
+  while (n > 1 && ((kPer + 2) * n > kVectorRegisters - 2 || Vectors<T, kC>::kCount % n != 0)) --n;
+  return n;
+}
+
 // The corners of row r's edges added into dest(cell) (kC values each), in runs: consecutive edges whose
 // kPer corners hit the same cells (sources within one kernel cell of each other: at coarse scales a cell
 // spans several neighbour spacings) are summed in vector registers, and each run updates its cells once.
@@ -402,16 +423,17 @@ struct Vectors {
 // bench lattice's 15k points (2 threads), 15k -> 289, 32 -> 4 (3.5 edges per run): 1.42-1.46 -> 0.68-0.71 ms;
 // 15k -> 1089, 32 -> 8 (1.8 per run): 1.65-1.73 -> 1.04-1.11 ms; 15k -> 3969, 32 -> 16 (1.03 per run):
 // 2.60-2.88 -> 2.29-2.61 ms; scale 0 and coarse-to-fine unchanged within the noise. Zero weights add zeros.
-template <int kC, int kPer, typename T, typename Index, typename Dest>
-void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                         int64_t r, Dest&& dest) {
+// Channels [c0, c0 + kVecs vectors) in one pass.
+template <int kC, int kPer, int kVecs, typename T, typename Index, typename Dest>
+void add_runs_of_channels(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                          int64_t r, int c0, Dest& dest) {
   using V = Vectors<T, kC>;
   using Vec = typename V::Vec;
-  constexpr int kLanes = V::kLanes, kVecs = V::kCount;
+  constexpr int kLanes = V::kLanes;
   const auto load = V::load;
   Vec own[kVecs] = {};
   if (f.row)
-    for (int v = 0; v < kVecs; ++v) own[v] = load(f.row + r * kC + v * kLanes);
+    for (int v = 0; v < kVecs; ++v) own[v] = load(f.row + r * kC + c0 + v * kLanes);
   const int64_t end = list.splits[r + 1];
   int64_t e = list.splits[r];
   while (e < end) {
@@ -423,7 +445,7 @@ void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corn
       const T* w = corners.weight + list.id(e) * kPer;
       Vec x[kVecs];
       for (int v = 0; v < kVecs; ++v) {
-        x[v] = f.mode == FeatureMode::Row ? own[v] : load(f.src + int64_t(list.src[e]) * kC + v * kLanes);
+        x[v] = f.mode == FeatureMode::Row ? own[v] : load(f.src + int64_t(list.src[e]) * kC + c0 + v * kLanes);
         if (f.mode == FeatureMode::Sum) x[v] += own[v];
       }
       for (int k = 0; k < kPer; ++k)
@@ -432,10 +454,17 @@ void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corn
       for (int k = 0; k < kPer && same; ++k) same = corners.cell[list.id(e) * kPer + k] == run[k];
     } while (same);
     for (int k = 0; k < kPer; ++k) {
-      T* d = dest(run[k]);
+      T* d = dest(run[k]) + c0;
       for (int v = 0; v < kVecs; ++v) V::store(d + v * kLanes, load(d + v * kLanes) + acc[k][v]);
     }
   }
+}
+
+template <int kC, int kPer, typename T, typename Index, typename Dest>
+void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                         int64_t r, Dest&& dest) {
+  constexpr int kVecs = run_vectors<T, kC, kPer>(), kStep = kVecs * Vectors<T, kC>::kLanes;
+  for (int c0 = 0; c0 < kC; c0 += kStep) add_runs_of_channels<kC, kPer, kVecs>(list, corners, f, r, c0, dest);
 }
 
 // The corners of row r's edges added into dest(cell) (the im2col fill): in runs for the corners of linear
@@ -579,8 +608,8 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
 
 // apply() with source features (pairs: ascc's f_i + f_j), in multiply-adds: the im2col fills cin values per
 // live corner (reading two with pairs) and multiplies at most one [cin, cout] filter per touched (row, cell)
-// pair, a GEMM too narrow to run at full rate below 8 output columns (priced as 8) and 1.6x faster on the
-// register tiles (priced 0.6); transform-first multiplies every (source, cell) and then gathers cout values
+// pair, a GEMM too narrow to run at full rate below 8 output columns (priced as 8) and faster on the
+// register tiles (gemm_price); transform-first multiplies every (source, cell) and then gathers cout values
 // per live corner from rows of H [sources, cells, cout] in random order (with pairs, also the row's own,
 // which stays in cache). Measured on DMCF's convolutions (2 cores, AMD EPYC): a gathered value costs about
 // as much as 4 multiply-adds of Eigen's GEMM while H stays in cache (2.4 MB) and 24 once it does not
@@ -591,8 +620,7 @@ inline bool prefer_by_source(int64_t live, int64_t rows, int64_t sources, int ce
 template <typename T>
 double im2col_cost(int64_t live, int64_t rows, int cells, int cin, int cout, bool pairs) {
   const double touched = std::min(double(live), double(rows) * cells);
-  const double gemm_rate = tiled_gemm<T>(cout) ? 0.6 : 1;
-  return double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8) * gemm_rate;
+  return double(live) * cin * (pairs ? 2 : 1) + touched * cin * std::max(cout, 8) * gemm_price<T>(cout);
 }
 
 template <typename T>

@@ -5,14 +5,17 @@
 // kernel (48 x 4 register blocks) packs b for every such block; with AVX-512 and n a multiple of 16, register
 // tiles of 8 rows x 32 or 16 rows x 16 columns read b in place (it stays in L2 across the blocks) and a by
 // broadcasts: DMCF's scale-0 layers (15k rows, k = 64 * 32, n = 32) ran 1.6-1.8x faster than with Eigen.
-// Other shapes and types use Eigen.
+// With AVX2 and FMA (16 registers of 8 floats), tiles of 6 rows x 16 or 12 rows x 8 columns and n a multiple
+// of 8. Other shapes and types use Eigen.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <type_traits>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
+#define DMCF_TILED_GEMM 1
 #include <immintrin.h>
 #endif
 
@@ -20,33 +23,60 @@ namespace dmcf::cpu {
 
 namespace detail {
 
+#if defined(DMCF_TILED_GEMM)
+// The target's float registers: kLanes floats each, kAccumulators of them hold a tile (the rest hold b's
+// vectors and a's broadcast).
 #if defined(__AVX512F__)
-// One tile: MR rows of c, 16 * NP columns starting at b and c; a(i, p) is a[i * lda + p], or a[p * lda + i]
-// when kTransA.
+struct Simd {
+  using Reg = __m512;
+  static constexpr int kLanes = 16, kAccumulators = 16;  // taller tiles ran no faster, and 28 spilled
+  static Reg zero() { return _mm512_setzero_ps(); }
+  static Reg load(const float* p) { return _mm512_loadu_ps(p); }
+  static void store(float* p, Reg v) { _mm512_storeu_ps(p, v); }
+  static Reg broadcast(float x) { return _mm512_set1_ps(x); }
+  static Reg fmadd(Reg a, Reg b, Reg c) { return _mm512_fmadd_ps(a, b, c); }
+  static Reg add(Reg a, Reg b) { return _mm512_add_ps(a, b); }
+};
+#else
+struct Simd {
+  using Reg = __m256;
+  static constexpr int kLanes = 8, kAccumulators = 12;  // of 16 registers: 2 for b, 1 for a, one spare
+  static Reg zero() { return _mm256_setzero_ps(); }
+  static Reg load(const float* p) { return _mm256_loadu_ps(p); }
+  static void store(float* p, Reg v) { _mm256_storeu_ps(p, v); }
+  static Reg broadcast(float x) { return _mm256_set1_ps(x); }
+  static Reg fmadd(Reg a, Reg b, Reg c) { return _mm256_fmadd_ps(a, b, c); }
+  static Reg add(Reg a, Reg b) { return _mm256_add_ps(a, b); }
+};
+#endif
+
+// One tile: MR rows of c, kLanes * NP columns starting at b and c; a(i, p) is a[i * lda + p], or
+// a[p * lda + i] when kTransA.
 template <int MR, int NP, bool kTransA>
 inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add) {
-  __m512 acc[MR][NP];
+  constexpr int W = Simd::kLanes;
+  Simd::Reg acc[MR][NP];
   for (int i = 0; i < MR; ++i)
-    for (int j = 0; j < NP; ++j) acc[i][j] = _mm512_setzero_ps();
+    for (int j = 0; j < NP; ++j) acc[i][j] = Simd::zero();
   for (int64_t p = 0; p < k; ++p) {
-    __m512 bv[NP];
-    for (int j = 0; j < NP; ++j) bv[j] = _mm512_loadu_ps(b + p * n + 16 * j);
+    Simd::Reg bv[NP];
+    for (int j = 0; j < NP; ++j) bv[j] = Simd::load(b + p * n + W * j);
     for (int i = 0; i < MR; ++i) {
-      const __m512 av = _mm512_set1_ps(kTransA ? a[p * lda + i] : a[i * lda + p]);
-      for (int j = 0; j < NP; ++j) acc[i][j] = _mm512_fmadd_ps(av, bv[j], acc[i][j]);
+      const Simd::Reg av = Simd::broadcast(kTransA ? a[p * lda + i] : a[i * lda + p]);
+      for (int j = 0; j < NP; ++j) acc[i][j] = Simd::fmadd(av, bv[j], acc[i][j]);
     }
   }
   for (int i = 0; i < MR; ++i)
     for (int j = 0; j < NP; ++j) {
-      float* out = c + i * n + 16 * j;
-      _mm512_storeu_ps(out, add ? _mm512_add_ps(_mm512_loadu_ps(out), acc[i][j]) : acc[i][j]);
+      float* out = c + i * n + W * j;
+      Simd::store(out, add ? Simd::add(Simd::load(out), acc[i][j]) : acc[i][j]);
     }
 }
 
-// Rows [0, m) of one panel of 16 * NP columns: full tiles of kRows rows, then one tile for the rest.
+// Rows [0, m) of one panel of kLanes * NP columns: full tiles of kRows rows, then one tile for the rest.
 template <int NP, bool kTransA>
 void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add) {
-  constexpr int kRows = 16 / NP;  // 16 accumulators: taller tiles ran no faster, and 28 spilled registers
+  constexpr int kRows = Simd::kAccumulators / NP;
   const int64_t row_step = kTransA ? 1 : lda;  // from one row of c to the next, in a
   int64_t i = 0;
   for (; i + kRows <= m; i += kRows)
@@ -66,14 +96,25 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
   }
 }
 
-// The panels of n columns: 32 at a time, then 16.
+// The panels of n columns: two registers wide at a time, then one. Wide products (transform-first's
+// H = features * filters, n = cells * cout: 2,048 columns for DMCF's 8 x 8 kernels and 32 outputs) go in
+// strips of rows: a panel down all rows stores to rows n floats apart, which share cache sets (289 -> 15k
+// points, 4 -> 32 ran 1.3x slower on the AVX2 tiles than with Eigen).
 template <bool kTransA>
 void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, float* c, bool add) {
-  for (int64_t j = 0; j < n; j += 32)
-    if (j + 32 <= n)
-      gemm_panel<2, kTransA>(m, k, a, lda, b + j, n, c + j, add);
-    else
-      gemm_panel<1, kTransA>(m, k, a, lda, b + j, n, c + j, add);
+  constexpr int W = 2 * Simd::kLanes;
+  constexpr int64_t kStrip = 48;  // a multiple of every panel's tile height
+  const int64_t strip = n > W ? kStrip : m, row_step = kTransA ? 1 : lda;
+  for (int64_t i = 0; i < m; i += strip)
+    for (int64_t j = 0; j < n; j += W) {
+      const int64_t rows = std::min(strip, m - i);
+      const float* ai = a + i * row_step;
+      float* cij = c + i * n + j;
+      if (j + W <= n)
+        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add);
+      else
+        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add);
+    }
 }
 #endif
 
@@ -82,10 +123,23 @@ void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const f
 // Whether gemm() runs an n-column product on the register tiles.
 template <typename T>
 constexpr bool tiled_gemm(int64_t n) {
-#if defined(__AVX512F__)
-  return std::is_same_v<T, float> && n % 16 == 0;
+#if defined(DMCF_TILED_GEMM)
+  return std::is_same_v<T, float> && n % detail::Simd::kLanes == 0;
 #else
   return false;
+#endif
+}
+
+// A multiply-add of gemm() on n columns against one of Eigen's, for the engine's cost model (im2col_cost).
+// The AVX-512 tiles ran DMCF's products 1.6-1.8x faster than Eigen; the AVX2 tiles 1.5x, but priced so they
+// moved 289 -> 15k points, 4 -> 32 from transform-first to the im2col, 1.8x slower on an AVX2 machine
+// (AMD EPYC Zen 3: its gathers from H are cheaper against its GEMMs), so they keep Eigen's price.
+template <typename T>
+constexpr double gemm_price([[maybe_unused]] int64_t n) {
+#if defined(__AVX512F__)
+  return tiled_gemm<T>(n) ? 0.6 : 1;
+#else
+  return 1;
 #endif
 }
 
@@ -94,7 +148,7 @@ constexpr bool tiled_gemm(int64_t n) {
 template <typename T>
 void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, T* c, bool add,
           bool a_transposed = false) {
-#if defined(__AVX512F__)
+#if defined(DMCF_TILED_GEMM)
   if constexpr (std::is_same_v<T, float>) {
     if (tiled_gemm<T>(n)) {
       if (a_transposed)

@@ -9,7 +9,11 @@ dmcf_add_test(test_ops LABEL ops
     test_larger.cpp
     test_engine_paths.cpp
     test_corners.cpp
+    test_tiled_gemm.cpp
   LIBS dmcf_ops dmcf_test_support)
+# test_tiled_gemm calls the engine's header-only GEMM directly.
+target_include_directories(test_ops PRIVATE ${PROJECT_SOURCE_DIR}/kernels)
+target_link_libraries(test_ops PRIVATE Eigen3::Eigen)
 
 # Python interop: the schemas, argument names and defaults as torch.ops.dmcf.* sees them. /usr/bin/python3 is
 # Debian's interpreter with python3-torch (the python3 on PATH may be a different one without torch).
