@@ -501,6 +501,8 @@ struct Block {
   // sparse form: touched (row, cell) pairs grouped by cell; slot_of[r * cells + k] is their slot
   std::vector<int32_t> slot_of, touched, cell_start, cell_fill, slot_row;
   std::vector<T, CacheLineAllocator<T>> a;  // dense [count, cells * C] or sparse [slots, C]
+  std::vector<uint64_t> cells_of;  // dense with at most 64 cells: each row's touched cells (RowSupport)
+  RowSupport support(int C) const { return {cells_of.empty() ? nullptr : cells_of.data(), C}; }
 };
 
 // One scratch block per thread, kept between calls so that repeated operator calls reuse its memory.
@@ -519,10 +521,17 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.dense = dense;
   if (dense) {
     b.a.assign(count * cells * C, T(0));
+    const bool marked = cells <= 64;  // the GEMM then skips the cells a tile's rows do not touch
+    b.cells_of.assign(marked ? count : 0, 0);
     for (int64_t rl = 0; rl < count; ++rl) {
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * cells * C;
-      add_row_corners<kC>(list, corners, f, r, [&](int32_t cell) { return row + int64_t(cell) * C; });
+      uint64_t touched = 0;
+      add_row_corners<kC>(list, corners, f, r, [&](int32_t cell) {
+        touched |= uint64_t(1) << (cell & 63);
+        return row + int64_t(cell) * C;
+      });
+      if (marked) b.cells_of[rl] = touched;
     }
     return;
   }
@@ -835,7 +844,8 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
         const int64_t k = int64_t(cells) * C;
-        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, write == Write::Add);
+        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, write == Write::Add, false,
+                b.support(C));
         continue;
       }
       if (write == Write::Set) o.setZero();

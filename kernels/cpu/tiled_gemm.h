@@ -21,6 +21,14 @@
 
 namespace dmcf::cpu {
 
+// Where a's rows may be nonzero: bit j of mask[i] set when a(i, [j * width, (j + 1) * width)) may hold
+// nonzeros (the dense im2col's touched kernel cells, at most 64). The tiles skip the ranges of k that are
+// zero in all their rows; nullptr: all of k.
+struct RowSupport {
+  const uint64_t* mask = nullptr;
+  int width = 0;
+};
+
 namespace detail {
 
 #if defined(DMCF_TILED_GEMM)
@@ -51,19 +59,35 @@ struct Simd {
 #endif
 
 // One tile: MR rows of c, kLanes * NP columns starting at b and c; a(i, p) is a[i * lda + p], or
-// a[p * lda + i] when kTransA.
+// a[p * lda + i] when kTransA; support: the tile's rows' (not with kTransA).
 template <int MR, int NP, bool kTransA>
-inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add) {
+inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add,
+                      RowSupport support) {
   constexpr int W = Simd::kLanes;
   Simd::Reg acc[MR][NP];
   for (int i = 0; i < MR; ++i)
     for (int j = 0; j < NP; ++j) acc[i][j] = Simd::zero();
-  for (int64_t p = 0; p < k; ++p) {
-    Simd::Reg bv[NP];
-    for (int j = 0; j < NP; ++j) bv[j] = Simd::load(b + p * n + W * j);
-    for (int i = 0; i < MR; ++i) {
-      const Simd::Reg av = Simd::broadcast(kTransA ? a[p * lda + i] : a[i * lda + p]);
-      for (int j = 0; j < NP; ++j) acc[i][j] = Simd::fmadd(av, bv[j], acc[i][j]);
+  const auto multiply = [&](int64_t p0, int64_t p1) __attribute__((always_inline)) {
+    for (int64_t p = p0; p < p1; ++p) {
+      Simd::Reg bv[NP];
+      for (int j = 0; j < NP; ++j) bv[j] = Simd::load(b + p * n + W * j);
+      for (int i = 0; i < MR; ++i) {
+        const Simd::Reg av = Simd::broadcast(kTransA ? a[p * lda + i] : a[i * lda + p]);
+        for (int j = 0; j < NP; ++j) acc[i][j] = Simd::fmadd(av, bv[j], acc[i][j]);
+      }
+    }
+  };
+  if (kTransA || support.mask == nullptr) {
+    multiply(0, k);
+  } else {
+    uint64_t cells = 0;
+    for (int i = 0; i < MR; ++i) cells |= support.mask[i];
+    while (cells != 0) {  // runs of consecutive cells as one range of k
+      const int first = __builtin_ctzll(cells);
+      const uint64_t rest = ~(cells >> first);
+      const int end = rest == 0 ? 64 : first + __builtin_ctzll(rest);
+      multiply(int64_t(first) * support.width, int64_t(end) * support.width);
+      cells = end == 64 ? 0 : cells & (~uint64_t(0) << end);
     }
   }
   for (int i = 0; i < MR; ++i)
@@ -75,19 +99,24 @@ inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, in
 
 // Rows [0, m) of one panel of kLanes * NP columns: full tiles of kRows rows, then one tile for the rest.
 template <int NP, bool kTransA>
-void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add) {
+void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add,
+                RowSupport support) {
   constexpr int kRows = Simd::kAccumulators / NP;
   const int64_t row_step = kTransA ? 1 : lda;  // from one row of c to the next, in a
+  const auto rows_from = [&](int64_t i) {
+    return RowSupport{support.mask ? support.mask + i : nullptr, support.width};
+  };
   int64_t i = 0;
   for (; i + kRows <= m; i += kRows)
-    gemm_tile<kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add);
+    gemm_tile<kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add, rows_from(i));
   const int rest = static_cast<int>(m - i);
   a += i * row_step;
   c += i * n;
+  support = rows_from(i);
   switch (rest) {  // the remainder, as one tile of its own height
 #define DMCF_TILE(R) \
   case R:            \
-    if constexpr (R < kRows) return gemm_tile<R, NP, kTransA>(k, a, lda, b, n, c, add); \
+    if constexpr (R < kRows) return gemm_tile<R, NP, kTransA>(k, a, lda, b, n, c, add, support); \
     return;
     DMCF_TILE(1) DMCF_TILE(2) DMCF_TILE(3) DMCF_TILE(4) DMCF_TILE(5) DMCF_TILE(6) DMCF_TILE(7)
     DMCF_TILE(8) DMCF_TILE(9) DMCF_TILE(10) DMCF_TILE(11) DMCF_TILE(12) DMCF_TILE(13) DMCF_TILE(14) DMCF_TILE(15)
@@ -101,7 +130,8 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
 // strips of rows: a panel down all rows stores to rows n floats apart, which share cache sets (289 -> 15k
 // points, 4 -> 32 ran 1.3x slower on the AVX2 tiles than with Eigen).
 template <bool kTransA>
-void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, float* c, bool add) {
+void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, float* c, bool add,
+           RowSupport support) {
   constexpr int W = 2 * Simd::kLanes;
   constexpr int64_t kStrip = 48;  // a multiple of every panel's tile height
   const int64_t strip = n > W ? kStrip : m, row_step = kTransA ? 1 : lda;
@@ -110,10 +140,11 @@ void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const f
       const int64_t rows = std::min(strip, m - i);
       const float* ai = a + i * row_step;
       float* cij = c + i * n + j;
+      const RowSupport rs{support.mask ? support.mask + i : nullptr, support.width};
       if (j + W <= n)
-        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add);
+        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add, rs);
       else
-        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add);
+        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add, rs);
     }
 }
 #endif
@@ -144,17 +175,17 @@ constexpr double gemm_price([[maybe_unused]] int64_t n) {
 }
 
 // add: c += a * b; otherwise c = a * b. a_transposed: a is stored [k, m] (lda its row length) and read as
-// its transpose.
+// its transpose. support: where a's rows may be nonzero (without a_transposed; Eigen multiplies all of k).
 template <typename T>
 void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, T* c, bool add,
-          bool a_transposed = false) {
+          bool a_transposed = false, RowSupport support = {}) {
 #if defined(DMCF_TILED_GEMM)
   if constexpr (std::is_same_v<T, float>) {
     if (tiled_gemm<T>(n)) {
       if (a_transposed)
-        detail::tiled<true>(m, n, k, a, lda, b, c, add);
+        detail::tiled<true>(m, n, k, a, lda, b, c, add, {});
       else
-        detail::tiled<false>(m, n, k, a, lda, b, c, add);
+        detail::tiled<false>(m, n, k, a, lda, b, c, add, support);
       return;
     }
   }

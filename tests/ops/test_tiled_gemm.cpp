@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "cpu/tiled_gemm.h"
@@ -47,4 +48,35 @@ TEST_CASE("gemm tiles equal the naive product", "[ops]") {
                     << " tiled " << dmcf::cpu::tiled_gemm<float>(n));
           CHECK(worst < 1e-4);
         }
+}
+
+TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
+  std::mt19937 rng(11);
+  // width 5 with 8 cells, and 64 cells of one value (masks reaching the last bit, all ones included)
+  for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {64, 1}})
+    for (const int64_t n : {8, 16, 32, 48})
+      for (const int64_t m : {1, 5, 7, 12, 13, 50}) {
+        const int64_t k = int64_t(cells) * width;
+        std::vector<float> a = random_values(m * k, rng);
+        const std::vector<float> b = random_values(k * n, rng);
+        std::vector<uint64_t> mask(m);
+        for (int64_t i = 0; i < m; ++i) {
+          mask[i] = i % 5 == 0 ? ~uint64_t(0) : (uint64_t(rng()) << 32 | rng()) & (rng() | rng());
+          if (cells < 64) mask[i] &= (uint64_t(1) << cells) - 1;
+          for (int cell = 0; cell < cells; ++cell)
+            if (!(mask[i] >> cell & 1))
+              for (int w = 0; w < width; ++w) a[i * k + cell * width + w] = 0;
+        }
+        std::vector<float> c(m * n);
+        dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), false, false, {mask.data(), width});
+        double worst = 0;
+        for (int64_t i = 0; i < m; ++i)
+          for (int64_t j = 0; j < n; ++j) {
+            double want = 0;
+            for (int64_t p = 0; p < k; ++p) want += double(a[i * k + p]) * b[p * n + j];
+            worst = std::max(worst, std::abs(want - c[i * n + j]));
+          }
+        INFO("cells " << cells << " m " << m << " n " << n);
+        CHECK(worst < 1e-4);
+      }
 }
