@@ -86,7 +86,7 @@ inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, in
       const int first = __builtin_ctzll(cells);
       const uint64_t rest = ~(cells >> first);
       const int end = rest == 0 ? 64 : first + __builtin_ctzll(rest);
-      multiply(int64_t(first) * support.width, int64_t(end) * support.width);
+      multiply(int64_t(first) * support.width, std::min(k, int64_t(end) * support.width));
       cells = end == 64 ? 0 : cells & (~uint64_t(0) << end);
     }
   }

@@ -16,7 +16,8 @@ namespace {
 // The operator (run(false, w, f)) against the naive reference (run(true, w, f)) in float64: outputs and the
 // gradients of sum(out * probe) for the filters w and the features f.
 template <typename Run>
-void check_against_naive(const at::Tensor& filters, const at::Tensor& feats, const at::Tensor& probe, Run&& run) {
+void check_against_naive(const at::Tensor& filters, const at::Tensor& feats, const at::Tensor& probe, Run&& run,
+                         double tolerance = 1e-12) {
   at::Tensor outs[2], grads[2][2];
   for (int naive = 0; naive < 2; ++naive) {
     const at::Tensor w = filters.clone().requires_grad_(true), f = feats.clone().requires_grad_(true);
@@ -26,14 +27,15 @@ void check_against_naive(const at::Tensor& filters, const at::Tensor& feats, con
     grads[naive][0] = w.grad();
     grads[naive][1] = f.grad();
   }
-  CHECK(rel_err(outs[0], outs[1]) < 1e-12);
-  CHECK(rel_err(grads[0][0], grads[1][0]) < 1e-12);
-  CHECK(rel_err(grads[0][1], grads[1][1]) < 1e-12);
+  CHECK(rel_err(outs[0], outs[1]) < tolerance);
+  CHECK(rel_err(grads[0][0], grads[1][0]) < tolerance);
+  CHECK(rel_err(grads[0][1], grads[1][1]) < tolerance);
 }
 
-// zero_every > 0: every zero_every-th edge gets importance 0 (corners of weight zero).
+// zero_every > 0: every zero_every-th edge gets importance 0 (corners of weight zero). float32: the operator
+// runs in float32 (the register tiles, the fill's vector widths), the naive reference in float64.
 void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double radius, const std::vector<int64_t>& ks,
-                int64_t cin = 3, int64_t cout = 4, int64_t zero_every = 0) {
+                int64_t cin = 3, int64_t cout = 4, int64_t zero_every = 0, bool float32 = false) {
   const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, radius, false, true);
   INFO(out_pos.size(0) << " outputs from " << inp_pos.size(0) << " inputs, " << nb.index.numel() << " edges");
   REQUIRE(nb.index.numel() > 0);
@@ -46,12 +48,18 @@ void check_pair(const at::Tensor& out_pos, const at::Tensor& inp_pos, double rad
   const at::Tensor filters = at::randn({ks[0], ks[1], ks[2], cin, cout}, f64());
   const at::Tensor feats = at::randn({inp_pos.size(0), cin}, f64());
   const at::Tensor probe = at::randn({out_pos.size(0), cout}, f64());
-  check_against_naive(filters, feats, probe, [&](bool naive, const at::Tensor& w, const at::Tensor& f) {
-    return naive ? dmcf::naive::naive_cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance,
-                                            nb.row_splits, true, "ball_to_cube_volume_preserving", false, "linear")
-                 : dmcf::ops::cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance, nb.row_splits,
-                                    true, "ball_to_cube_volume_preserving", false, "linear");
-  });
+  const auto as = [&](const at::Tensor& t) { return float32 ? t.to(at::kFloat) : t; };
+  check_against_naive(
+      filters, feats, probe,
+      [&](bool naive, const at::Tensor& w, const at::Tensor& f) {
+        return naive ? dmcf::naive::naive_cconv(w, out_pos, extents, offset, inp_pos, f, imp, nb.index, importance,
+                                                nb.row_splits, true, "ball_to_cube_volume_preserving", false, "linear")
+                     : dmcf::ops::cconv(as(w), as(out_pos), as(extents), as(offset), as(inp_pos), as(f), as(imp),
+                                        nb.index, as(importance), nb.row_splits, true,
+                                        "ball_to_cube_volume_preserving", false, "linear")
+                           .to(at::kDouble);
+      },
+      float32 ? 2e-5 : 1e-12);
 }
 
 // ascc (pair features f_i + f_j).
@@ -107,4 +115,17 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16);  // runs of 8 corners per edge
+}
+
+TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths) match the naive reference", "[ops]") {
+  at::manual_seed(67);
+  const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2), mid2 = random_points(700, 2);
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 32, 16, 0, true);     // fine-to-coarse: runs, dense, 16-wide tiles
+  check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 24, 32, 3, true);     // the same, 32 wide, zero weights
+  check_pair(mid2, mid2, 0.08, {1, 8, 8}, 32, 32, 0, true);        // one scale: a corner at a time, dense
+  check_pair(mid2, mid2, 0.08, {1, 8, 8}, 24, 16, 0, true);
+  check_pair(fine2, coarse2, 0.3, {1, 8, 8}, 8, 32, 0, true);      // coarse-to-fine
+  check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 16, 0, true);      // sparse im2col
+  const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
+  check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16, 0, true);     // 3D, 8 corners an edge
 }

@@ -51,32 +51,45 @@ TEST_CASE("gemm tiles equal the naive product", "[ops]") {
 }
 
 TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
-  std::mt19937 rng(11);
-  // width 5 with 8 cells, and 64 cells of one value (masks reaching the last bit, all ones included)
-  for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {64, 1}})
+  // Masks of varying density (every 9th row with bit 63, one row all ones); a's values outside a row's mask
+  // are zero, except in cells that no row's mask names: NaN there, which only skipping them keeps out.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {63, 1}, {64, 1}, {64, 3}})
     for (const int64_t n : {8, 16, 32, 48})
-      for (const int64_t m : {1, 5, 7, 12, 13, 50}) {
-        const int64_t k = int64_t(cells) * width;
-        std::vector<float> a = random_values(m * k, rng);
-        const std::vector<float> b = random_values(k * n, rng);
-        std::vector<uint64_t> mask(m);
-        for (int64_t i = 0; i < m; ++i) {
-          mask[i] = i % 5 == 0 ? ~uint64_t(0) : (uint64_t(rng()) << 32 | rng()) & (rng() | rng());
-          if (cells < 64) mask[i] &= (uint64_t(1) << cells) - 1;
-          for (int cell = 0; cell < cells; ++cell)
-            if (!(mask[i] >> cell & 1))
-              for (int w = 0; w < width; ++w) a[i * k + cell * width + w] = 0;
-        }
-        std::vector<float> c(m * n);
-        dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), false, false, {mask.data(), width});
-        double worst = 0;
-        for (int64_t i = 0; i < m; ++i)
-          for (int64_t j = 0; j < n; ++j) {
-            double want = 0;
-            for (int64_t p = 0; p < k; ++p) want += double(a[i * k + p]) * b[p * n + j];
-            worst = std::max(worst, std::abs(want - c[i * n + j]));
+      for (const int64_t m : {1, 5, 7, 12, 13, 47, 49, 101})
+        for (const int density : {0, 1, 2}) {
+          const int64_t k = int64_t(cells) * width;
+          const uint64_t all = cells == 64 ? ~uint64_t(0) : (uint64_t(1) << cells) - 1;
+          const uint64_t banned = rng() & rng() & all & ~(uint64_t(1) << 63);
+          std::vector<uint64_t> mask(m);
+          for (int64_t i = 0; i < m; ++i) {
+            uint64_t r = rng();
+            if (density == 0) r &= rng() & rng();
+            if (density == 2) r |= rng();
+            if (i % 9 == 4) r |= uint64_t(1) << 63;
+            mask[i] = (i == m / 2 && density == 1 ? all : r & all) & ~banned;
           }
-        INFO("cells " << cells << " m " << m << " n " << n);
-        CHECK(worst < 1e-4);
-      }
+          const float outside = dmcf::cpu::tiled_gemm<float>(n) ? NAN : 0.f;  // Eigen multiplies all of k
+          std::vector<float> a(m * k), b(k * n), c(m * n);
+          for (float& x : b) x = u(rng);
+          for (int64_t i = 0; i < m; ++i)
+            for (int64_t p = 0; p < k; ++p) {
+              const int cell = int(p / width);
+              a[i * k + p] = mask[i] >> cell & 1 ? u(rng) : banned >> cell & 1 ? outside : 0.f;
+            }
+          dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), false, false, {mask.data(), width});
+          double worst = 0;
+          for (int64_t i = 0; i < m; ++i)
+            for (int64_t j = 0; j < n; ++j) {
+              double want = 0;
+              for (int64_t p = 0; p < k; ++p)
+                if (mask[i] >> (p / width) & 1) want += double(a[i * k + p]) * b[p * n + j];
+              const double err = std::abs(want - c[i * n + j]);
+              worst = std::isfinite(err) ? std::max(worst, err) : INFINITY;
+            }
+          INFO("cells " << cells << " width " << width << " m " << m << " n " << n << " density " << density
+                        << " tiled " << dmcf::cpu::tiled_gemm<float>(n));
+          CHECK(worst < 1e-4);
+        }
 }
