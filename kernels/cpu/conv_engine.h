@@ -675,8 +675,10 @@ void gather_rows(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
                  T* out) {
   const int cout = kOut > 0 ? kOut : cout_any, per = corners.per_edge;
   const int64_t width = int64_t(cells) * cout;
-  const int64_t blocks = (list.rows + kSerialRows - 1) / kSerialRows;
-#pragma omp parallel for schedule(dynamic, 64) if (blocks > 1)
+  // By work, not rows: the 2,304-particle step's 79 -> 3,508 rows, 4 -> 32 (5.4M multiply-adds) ran on one
+  // thread below 4,096 rows.
+  const bool parallel = double(corners.size) * cout > kSerialWork;
+#pragma omp parallel for schedule(dynamic, 64) if (parallel)
   for (int64_t r = 0; r < list.rows; ++r) {
     constexpr int kSum = kOut > 0 ? kOut : 1;
     alignas(64) T sum[kSum] = {};
