@@ -728,11 +728,15 @@ void transform_then_gather(const EdgeList<Index>& list, const EdgeCorners<T>& co
       std::copy(filters + (int64_t(k) * C + c) * cout, filters + (int64_t(k) * C + c + 1) * cout,
                 wide.data() + c * width + int64_t(k) * cout);
   ReusedArray<T> h(f.sources * width);
-  constexpr int64_t kSources = 256;
-  const int64_t chunks = (f.sources + kSources - 1) / kSources;
-#pragma omp parallel for schedule(static) if (chunks > 1)
+  // Chunks of 48 to 256 sources, about 4 per thread: 625 sources in chunks of 256 left one of two threads
+  // with twice the other's rows.
+  const int64_t parts = 4 * int64_t(omp_get_max_threads());
+  const int64_t per_chunk = std::clamp<int64_t>((f.sources + parts - 1) / parts, 48, 256);
+  const int64_t chunks = (f.sources + per_chunk - 1) / per_chunk;
+  const bool parallel = chunks > 1 && double(f.sources) * C * width > kSerialWork;
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
   for (int64_t chunk = 0; chunk < chunks; ++chunk) {
-    const int64_t j0 = chunk * kSources, n = std::min(kSources, f.sources - j0);
+    const int64_t j0 = chunk * per_chunk, n = std::min(per_chunk, f.sources - j0);
     gemm<T>(n, width, C, f.src + j0 * C, C, wide.data(), &h[j0 * width], false);
   }
   if (f.mode == FeatureMode::Sum)
