@@ -467,29 +467,31 @@ void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corn
   for (int c0 = 0; c0 < kC; c0 += kStep) add_runs_of_channels<kC, kPer, kVecs>(list, corners, f, r, c0, dest);
 }
 
-// Whether the fill sums runs (add_corners_in_runs) in a list of `edges` over `rows` rows and `cells` kernel
-// cells. In one pass over the channels the runs cost no more than a corner at a time, but where the registers
-// need several passes (AVX2: 32 channels in 2, 24 in 3) they pay only for long runs, which come with many
-// edges per kernel cell. AVX2 (AMD EPYC Zen 3), runs against a corner at a time, min of 20 calls: 15k -> 289
-// (12.6 edges a cell), 32 -> 4: 0.71x, 16 -> 4: 0.49x; 15k -> 3969 (3.1 edges a cell), 32 -> 16: 1.12x;
-// 15k -> 15k (0.2), 32 -> 32: 1.03x, 24 -> 16: 1.18x.
+// Whether the list's runs are long: at least 6 edges per kernel cell a row. In one pass over the channels
+// the run sums cost no more than a corner at a time, but where the registers need several passes (AVX2: 32
+// channels in 2, 24 in 3) they pay only for long runs. AVX2 (AMD EPYC Zen 3), runs against a corner at a
+// time, min of 20 calls: 15k -> 289 (12.6 edges a cell), 32 -> 4: 0.71x, 16 -> 4: 0.49x; 15k -> 3969 (3.1
+// edges a cell), 32 -> 16: 1.12x; 15k -> 15k (0.2), 32 -> 32: 1.03x, 24 -> 16: 1.18x.
+template <typename Index>
+bool long_runs(const EdgeList<Index>& list, int cells) {
+  return list.splits[list.rows] - list.splits[0] >= 6 * list.rows * int64_t(cells);
+}
+
 template <typename T, int kC, int kPer>
-bool sum_in_runs(int64_t edges, int64_t rows, int cells) {
-  constexpr bool one_pass = run_vectors<T, kC, kPer>() == Vectors<T, kC>::kCount;
-  return one_pass || edges >= 6 * rows * int64_t(cells);
+constexpr bool runs_in_one_pass() {
+  return run_vectors<T, kC, kPer>() == Vectors<T, kC>::kCount;
 }
 
 // The corners of row r's edges added into dest(cell) (the im2col fill): in runs for the corners of linear
-// interpolation (2D kernels: 4 per edge, 3D: 8) and widths a multiple of 4 where sum_in_runs says so, one
-// corner at a time otherwise.
+// interpolation (2D kernels: 4 per edge, 3D: 8) and widths a multiple of 4, in one pass or with long runs
+// (long_runs: the list's, computed once per block), one corner at a time otherwise.
 template <int kC, typename T, typename Index, typename Dest>
 void add_row_corners(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int64_t r,
-                     int cells, Dest&& dest) {
+                     bool long_runs, Dest&& dest) {
   if constexpr (kC > 0 && kC % 4 == 0) {
-    const int64_t edges = list.splits[list.rows] - list.splits[0];
-    if (corners.per_edge == 4 && sum_in_runs<T, kC, 4>(edges, list.rows, cells))
+    if (corners.per_edge == 4 && (long_runs || runs_in_one_pass<T, kC, 4>()))
       return add_corners_in_runs<kC, 4>(list, corners, f, r, dest);
-    if (corners.per_edge == 8 && sum_in_runs<T, kC, 8>(edges, list.rows, cells))
+    if (corners.per_edge == 8 && (long_runs || runs_in_one_pass<T, kC, 8>()))
       return add_corners_in_runs<kC, 8>(list, corners, f, r, dest);
   }
   const int C = f.channels;
@@ -532,6 +534,7 @@ template <int kC, typename T, typename Index>
 void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
                 bool dense, int64_t first, int64_t count, Block<T>& b) {
   const int C = f.channels, per = corners.per_edge;
+  const bool runs = long_runs(list, cells);
   b.first = first;
   b.count = count;
   b.dense = dense;
@@ -543,7 +546,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * cells * C;
       uint64_t touched = 0;
-      add_row_corners<kC>(list, corners, f, r, cells, [&](int32_t cell) {
+      add_row_corners<kC>(list, corners, f, r, runs, [&](int32_t cell) {
         touched |= uint64_t(1) << (cell & 63);
         return row + int64_t(cell) * C;
       });
@@ -583,7 +586,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.a.assign(b.touched.size() * C, T(0));
   for (int64_t rl = 0; rl < count; ++rl) {
     const int32_t* slot = b.slot_of.data() + rl * cells;
-    add_row_corners<kC>(list, corners, f, first + rl, cells,
+    add_row_corners<kC>(list, corners, f, first + rl, runs,
                         [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; });
   }
 }

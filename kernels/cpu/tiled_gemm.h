@@ -27,6 +27,7 @@ namespace dmcf::cpu {
 struct RowSupport {
   const uint64_t* mask = nullptr;
   int width = 0;
+  RowSupport from(int64_t row) const { return {mask ? mask + row : nullptr, width}; }  // rows [row, ...)
 };
 
 namespace detail {
@@ -103,16 +104,13 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
                 RowSupport support) {
   constexpr int kRows = Simd::kAccumulators / NP;
   const int64_t row_step = kTransA ? 1 : lda;  // from one row of c to the next, in a
-  const auto rows_from = [&](int64_t i) {
-    return RowSupport{support.mask ? support.mask + i : nullptr, support.width};
-  };
   int64_t i = 0;
   for (; i + kRows <= m; i += kRows)
-    gemm_tile<kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add, rows_from(i));
+    gemm_tile<kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add, support.from(i));
   const int rest = static_cast<int>(m - i);
   a += i * row_step;
   c += i * n;
-  support = rows_from(i);
+  support = support.from(i);
   switch (rest) {  // the remainder, as one tile of its own height
 #define DMCF_TILE(R) \
   case R:            \
@@ -140,11 +138,10 @@ void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const f
       const int64_t rows = std::min(strip, m - i);
       const float* ai = a + i * row_step;
       float* cij = c + i * n + j;
-      const RowSupport rs{support.mask ? support.mask + i : nullptr, support.width};
       if (j + W <= n)
-        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add, rs);
+        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
       else
-        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add, rs);
+        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
     }
 }
 #endif
