@@ -7,6 +7,7 @@ add_library(dmcf_ops SHARED
   cpu/radius_search.cpp
   cpu/transpose_neighbors.cpp
   cpu/query_points.cpp
+  cpu/matmul_precision.cpp
   autograd/cconv.cpp
   autograd/ascc.cpp
 )

@@ -43,6 +43,10 @@ TORCH_LIBRARY(dmcf, m) {
       "transpose_neighbors(Tensor neighbors_index, Tensor neighbors_row_splits, int num_points) -> "
       "(Tensor, Tensor, Tensor)");
   m.def("query_points(Tensor positions, float[] voxel_size, int stride) -> Tensor");
+  // The precision of the CPU convolutions' dense forward products, for the whole process: "float32" (the
+  // default) or "bfloat16" (inputs rounded to bfloat16, sums in float; CPUs with AVX512-BF16 only).
+  m.def("set_matmul_precision(str precision) -> ()");
+  m.def("matmul_precision() -> str");
 }
 
 namespace dmcf::ops {
@@ -156,6 +160,16 @@ TransposedNeighbors transpose_neighbors(const at::Tensor& neighbors_index, const
 at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride) {
   static auto handle = op<at::Tensor(const at::Tensor&, c10::ArrayRef<double>, int64_t)>("dmcf::query_points");
   return handle.call(positions, voxel_size, stride);
+}
+
+void set_matmul_precision(const std::string& precision) {
+  static auto handle = op<void(c10::string_view)>("dmcf::set_matmul_precision");
+  handle.call(precision);
+}
+
+std::string matmul_precision() {
+  static auto handle = op<std::string()>("dmcf::matmul_precision");
+  return handle.call();
 }
 
 }  // namespace dmcf::ops

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -520,6 +521,10 @@ struct Block {
   std::vector<int32_t> slot_of, touched, cell_start, cell_fill, slot_row;
   std::vector<T, CacheLineAllocator<T>> a;  // dense [count, cells * C] or sparse [slots, C]
   std::vector<uint64_t> cells_of;  // dense with at most 64 cells: each row's touched cells (RowSupport)
+  // dense for bfloat16 products (when apply() sets bf16): each row of a also rounded, in to_bf16_pairs form
+  bool bf16 = false;
+  std::vector<uint32_t> words;
+  int64_t word_row(int64_t k) const { return (k + 1) / 2; }
   RowSupport support(int C) const { return {cells_of.empty() ? nullptr : cells_of.data(), C}; }
 };
 
@@ -528,6 +533,45 @@ template <typename T>
 Block<T>& thread_block() {
   thread_local Block<T> block;
   return block;
+}
+
+// The filters [k, cout] packed for bfloat16 dense products (pack_bf16_columns) when bf16_products() is on
+// and the tiles take cout columns; otherwise none, and apply() multiplies in T.
+template <typename T>
+std::vector<uint32_t> bf16_filters([[maybe_unused]] const T* filters, [[maybe_unused]] int64_t k,
+                                   [[maybe_unused]] int cout) {
+  std::vector<uint32_t> packed;
+#if defined(DMCF_BF16_GEMM)
+  if constexpr (std::is_same_v<T, float>) {
+    if (bf16_products().load(std::memory_order_relaxed) && cout % Simd::kLanes == 0) {
+      packed.resize((k + 1) / 2 * cout);
+      pack_bf16_columns(k, cout, filters, packed.data());
+    }
+  }
+#endif
+  return packed;
+}
+
+// A filled row rounded for bfloat16 products while it is in L1 (a second pass over the block from L2 cost
+// ~20% of the products' time). float only: bfloat16 products never run on other types.
+template <typename T>
+void round_row([[maybe_unused]] const T* row, [[maybe_unused]] int64_t k, [[maybe_unused]] uint32_t* out) {
+#if defined(DMCF_BF16_GEMM)
+  if constexpr (std::is_same_v<T, float>) to_bf16_pairs(row, k, out);
+#endif
+}
+
+// out (+)= the dense block [count, k] times the filters [k, cout]; with packed (the filters from
+// pack_bf16_columns) in bfloat16 products of the block's rounded rows.
+template <typename T>
+void dense_product(const Block<T>& b, int64_t k, int C, const T* filters, [[maybe_unused]] const uint32_t* packed,
+                   int cout, T* out, bool add) {
+#if defined(DMCF_BF16_GEMM)
+  if constexpr (std::is_same_v<T, float>) {
+    if (packed) return gemm_bf16(b.count, cout, k, b.words.data(), b.word_row(k), packed, out, add, b.support(C));
+  }
+#endif
+  gemm<T>(b.count, cout, k, b.a.data(), k, filters, out, add, false, b.support(C));
 }
 
 template <int kC, typename T, typename Index>
@@ -540,6 +584,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.dense = dense;
   if (dense) {
     b.a.assign(count * cells * C, T(0));
+    if (b.bf16) b.words.resize(count * b.word_row(int64_t(cells) * C));
     const bool marked = cells <= 64;  // the GEMM then skips the cells a tile's rows do not touch
     b.cells_of.assign(marked ? count : 0, 0);
     for (int64_t rl = 0; rl < count; ++rl) {
@@ -551,6 +596,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
         return row + int64_t(cell) * C;
       });
       if (marked) b.cells_of[rl] = touched;
+      if (b.bf16) round_row(row, int64_t(cells) * C, b.words.data() + rl * b.word_row(int64_t(cells) * C));
     }
     return;
   }
@@ -858,9 +904,12 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
+  const std::vector<uint32_t> packed = dense ? detail::bf16_filters(filters, int64_t(cells) * C, cout)
+                                             : std::vector<uint32_t>();
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
     detail::Block<T>& b = detail::thread_block<T>();
+    b.bf16 = !packed.empty();
     std::vector<T> tmp;
 #pragma omp for schedule(dynamic, 1)
     for (int64_t blk = 0; blk < blocks; ++blk) {
@@ -868,9 +917,8 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       detail::build_block(list, corners, f, cells, dense, first, count, b);
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
-        const int64_t k = int64_t(cells) * C;
-        gemm<T>(count, cout, k, b.a.data(), k, filters, out + first * cout, write == Write::Add, false,
-                b.support(C));
+        detail::dense_product(b, int64_t(cells) * C, C, filters, packed.empty() ? nullptr : packed.data(), cout,
+                              out + first * cout, write == Write::Add);
         continue;
       }
       if (write == Write::Set) o.setZero();
@@ -948,6 +996,7 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
     std::vector<T>& acc = partial[omp_get_thread_num()];
     acc.assign(size, T(0));
     detail::Block<T>& b = detail::thread_block<T>();
+    b.bf16 = false;  // the filter gradient multiplies in T
     std::vector<T> g;
 #pragma omp for schedule(static)
     for (int64_t blk = 0; blk < blocks; ++blk) {

@@ -11,19 +11,25 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <type_traits>
+#include <vector>
 
 #if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #define DMCF_TILED_GEMM 1
 #include <immintrin.h>
+#endif
+#if defined(__AVX512F__) && defined(__AVX512BF16__)
+#define DMCF_BF16_GEMM 1  // vdpbf16ps: the bfloat16 products (gemm_bf16)
 #endif
 
 namespace dmcf::cpu {
 
 // Where a's rows may be nonzero: bit j of mask[i] set when a(i, [j * width, (j + 1) * width)) may hold
 // nonzeros (the dense im2col's touched kernel cells, at most 64). The tiles skip the ranges of k that are
-// zero in all their rows; nullptr: all of k.
+// zero in all their rows; nullptr: all of k. The bfloat16 products take k in pairs: a run of odd width may
+// also read one value on either side, which must be finite.
 struct RowSupport {
   const uint64_t* mask = nullptr;
   int width = 0;
@@ -59,22 +65,45 @@ struct Simd {
 };
 #endif
 
+// The products a tile multiplies: kPack consecutive elements of k per step (A: a's element type, of which a
+// row holds kPack values of k; B: b's, packed [k / kPack, n, kPack]).
+struct FloatProducts {  // float32: one value of k a step, b row-major as given
+  using A = float;
+  static constexpr int kPack = 1;
+  using BReg = Simd::Reg;
+  static BReg load_b(const float* p) { return Simd::load(p); }
+  static Simd::Reg madd(Simd::Reg acc, A a, BReg b) { return Simd::fmadd(Simd::broadcast(a), b, acc); }
+};
+
+#if defined(DMCF_BF16_GEMM)
+struct Bf16Products {  // bfloat16 pairs of k (one 32-bit word of a, two rows of b interleaved), summed in float
+  using A = uint32_t;
+  static constexpr int kPack = 2;
+  using BReg = __m512bh;
+  static BReg load_b(const uint32_t* p) { return (__m512bh)_mm512_loadu_si512(p); }
+  static Simd::Reg madd(Simd::Reg acc, A a, BReg b) {
+    return _mm512_dpbf16_ps(acc, (__m512bh)_mm512_set1_epi32(static_cast<int>(a)), b);
+  }
+};
+#endif
+
 // One tile: MR rows of c, kLanes * NP columns starting at b and c; a(i, p) is a[i * lda + p], or
-// a[p * lda + i] when kTransA; support: the tile's rows' (not with kTransA).
-template <int MR, int NP, bool kTransA>
-inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add,
-                      RowSupport support) {
+// a[p * lda + i] when kTransA (p counts steps of P::kPack values of k, as do k and lda); support: the tile's
+// rows' (not with kTransA), in values of k.
+template <class P, int MR, int NP, bool kTransA>
+inline void gemm_tile(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
+                      bool add, RowSupport support) {
   constexpr int W = Simd::kLanes;
   Simd::Reg acc[MR][NP];
   for (int i = 0; i < MR; ++i)
     for (int j = 0; j < NP; ++j) acc[i][j] = Simd::zero();
   const auto multiply = [&](int64_t p0, int64_t p1) __attribute__((always_inline)) {
     for (int64_t p = p0; p < p1; ++p) {
-      Simd::Reg bv[NP];
-      for (int j = 0; j < NP; ++j) bv[j] = Simd::load(b + p * n + W * j);
+      typename P::BReg bv[NP];
+      for (int j = 0; j < NP; ++j) bv[j] = P::load_b(b + p * n + W * j);
       for (int i = 0; i < MR; ++i) {
-        const Simd::Reg av = Simd::broadcast(kTransA ? a[p * lda + i] : a[i * lda + p]);
-        for (int j = 0; j < NP; ++j) acc[i][j] = Simd::fmadd(av, bv[j], acc[i][j]);
+        const typename P::A av = kTransA ? a[p * lda + i] : a[i * lda + p];
+        for (int j = 0; j < NP; ++j) acc[i][j] = P::madd(acc[i][j], av, bv[j]);
       }
     }
   };
@@ -83,11 +112,12 @@ inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, in
   } else {
     uint64_t cells = 0;
     for (int i = 0; i < MR; ++i) cells |= support.mask[i];
-    while (cells != 0) {  // runs of consecutive cells as one range of k
+    while (cells != 0) {  // runs of consecutive cells as one range of k, widened to whole steps
       const int first = __builtin_ctzll(cells);
       const uint64_t rest = ~(cells >> first);
       const int end = rest == 0 ? 64 : first + __builtin_ctzll(rest);
-      multiply(int64_t(first) * support.width, std::min(k, int64_t(end) * support.width));
+      multiply(int64_t(first) * support.width / P::kPack,
+               std::min(k, (int64_t(end) * support.width + P::kPack - 1) / P::kPack));
       cells = end == 64 ? 0 : cells & (~uint64_t(0) << end);
     }
   }
@@ -99,14 +129,14 @@ inline void gemm_tile(int64_t k, const float* a, int64_t lda, const float* b, in
 }
 
 // Rows [0, m) of one panel of kLanes * NP columns: full tiles of kRows rows, then one tile for the rest.
-template <int NP, bool kTransA>
-void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* b, int64_t n, float* c, bool add,
-                RowSupport support) {
+template <class P, int NP, bool kTransA>
+void gemm_panel(int64_t m, int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n,
+                float* c, bool add, RowSupport support) {
   constexpr int kRows = Simd::kAccumulators / NP;
   const int64_t row_step = kTransA ? 1 : lda;  // from one row of c to the next, in a
   int64_t i = 0;
   for (; i + kRows <= m; i += kRows)
-    gemm_tile<kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add, support.from(i));
+    gemm_tile<P, kRows, NP, kTransA>(k, a + i * row_step, lda, b, n, c + i * n, add, support.from(i));
   const int rest = static_cast<int>(m - i);
   a += i * row_step;
   c += i * n;
@@ -114,7 +144,7 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
   switch (rest) {  // the remainder, as one tile of its own height
 #define DMCF_TILE(R) \
   case R:            \
-    if constexpr (R < kRows) return gemm_tile<R, NP, kTransA>(k, a, lda, b, n, c, add, support); \
+    if constexpr (R < kRows) return gemm_tile<P, R, NP, kTransA>(k, a, lda, b, n, c, add, support); \
     return;
     DMCF_TILE(1) DMCF_TILE(2) DMCF_TILE(3) DMCF_TILE(4) DMCF_TILE(5) DMCF_TILE(6) DMCF_TILE(7)
     DMCF_TILE(8) DMCF_TILE(9) DMCF_TILE(10) DMCF_TILE(11) DMCF_TILE(12) DMCF_TILE(13) DMCF_TILE(14) DMCF_TILE(15)
@@ -127,21 +157,21 @@ void gemm_panel(int64_t m, int64_t k, const float* a, int64_t lda, const float* 
 // H = features * filters, n = cells * cout: 2,048 columns for DMCF's 8 x 8 kernels and 32 outputs) go in
 // strips of rows: a panel down all rows stores to rows n floats apart, which share cache sets (289 -> 15k
 // points, 4 -> 32 ran 1.3x slower on the AVX2 tiles than with Eigen).
-template <bool kTransA>
-void tiled(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, float* c, bool add,
-           RowSupport support) {
+template <class P, bool kTransA>
+void tiled(int64_t m, int64_t n, int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, float* c,
+           bool add, RowSupport support) {
   constexpr int W = 2 * Simd::kLanes;
   constexpr int64_t kStrip = 48;  // a multiple of every panel's tile height
   const int64_t strip = n > W ? kStrip : m, row_step = kTransA ? 1 : lda;
   for (int64_t i = 0; i < m; i += strip)
     for (int64_t j = 0; j < n; j += W) {
       const int64_t rows = std::min(strip, m - i);
-      const float* ai = a + i * row_step;
+      const typename P::A* ai = a + i * row_step;
       float* cij = c + i * n + j;
       if (j + W <= n)
-        gemm_panel<2, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
+        gemm_panel<P, 2, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
       else
-        gemm_panel<1, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
+        gemm_panel<P, 1, kTransA>(rows, k, ai, lda, b + j, n, cij, add, support.from(i));
     }
 }
 #endif
@@ -180,9 +210,9 @@ void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, 
   if constexpr (std::is_same_v<T, float>) {
     if (tiled_gemm<T>(n)) {
       if (a_transposed)
-        detail::tiled<true>(m, n, k, a, lda, b, c, add, {});
+        detail::tiled<detail::FloatProducts, true>(m, n, k, a, lda, b, c, add, {});
       else
-        detail::tiled<false>(m, n, k, a, lda, b, c, add, support);
+        detail::tiled<detail::FloatProducts, false>(m, n, k, a, lda, b, c, add, support);
       return;
     }
   }
@@ -202,5 +232,61 @@ void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, 
   else
     product(Eigen::Map<const Mat, 0, Stride>(a, m, k, Stride(lda)));
 }
+
+// bfloat16 products: an opt-in precision of the forward im2col products (set_matmul_precision), for
+// inference on CPUs with AVX512-BF16 (vdpbf16ps: 32 multiply-adds of bfloat16 pairs summed in float, twice a
+// float FMA's). Rounding a and b to bfloat16 (8 bits of mantissa) gives products about 2e-3 relative off.
+constexpr bool bf16_gemm_available() {
+#if defined(DMCF_BF16_GEMM)
+  return true;
+#else
+  return false;
+#endif
+}
+
+// The process-wide choice (false: float32), read at each operator call.
+inline std::atomic<bool>& bf16_products() {
+  static std::atomic<bool> on{false};
+  return on;
+}
+
+#if defined(DMCF_BF16_GEMM)
+// x[0, n) rounded to bfloat16 (to nearest even) in pairs: word i holds x[2i] (low half) and x[2i + 1];
+// ceil(n / 2) words, the last padded with a zero.
+inline void to_bf16_pairs(const float* x, int64_t n, uint32_t* out) {
+  int64_t j = 0;
+  for (; j + 32 <= n; j += 32)
+    _mm512_storeu_si512(out + j / 2, (__m512i)_mm512_cvtne2ps_pbh(_mm512_loadu_ps(x + j + 16), _mm512_loadu_ps(x + j)));
+  if (j == n) return;
+  const int t = static_cast<int>(n - j), words = (t + 1) / 2;
+  const __mmask16 lo = t >= 16 ? 0xFFFF : (1u << t) - 1, hi = t > 16 ? (1u << (t - 16)) - 1 : 0;
+  const __m512bh v = _mm512_cvtne2ps_pbh(_mm512_maskz_loadu_ps(hi, x + j + 16), _mm512_maskz_loadu_ps(lo, x + j));
+  _mm512_mask_storeu_epi32(out + j / 2, static_cast<__mmask16>((1u << words) - 1), (__m512i)v);
+}
+
+// b [k, n] (row-major) for gemm_bf16: word (q, j) holds b[2q, j] (low half) and b[2q + 1, j] (zero past k);
+// ceil(k / 2) * n words.
+inline void pack_bf16_columns(int64_t k, int64_t n, const float* b, uint32_t* out) {
+  std::vector<uint32_t> even((n + 1) / 2), odd((n + 1) / 2, 0);
+  const auto half = [](const std::vector<uint32_t>& row, int64_t j) {
+    return j % 2 == 0 ? row[j / 2] & 0xFFFFu : row[j / 2] >> 16;
+  };
+  for (int64_t q = 0; 2 * q < k; ++q) {
+    to_bf16_pairs(b + 2 * q * n, n, even.data());
+    if (2 * q + 1 < k)
+      to_bf16_pairs(b + (2 * q + 1) * n, n, odd.data());
+    else
+      std::fill(odd.begin(), odd.end(), 0u);
+    for (int64_t j = 0; j < n; ++j) out[q * n + j] = half(even, j) | half(odd, j) << 16;
+  }
+}
+
+// c[m, n] (+)= a * b in bfloat16 products summed in float: a's rows in to_bf16_pairs form, lda words apart; b
+// from pack_bf16_columns; n a multiple of 16; k and support in values (not words).
+inline void gemm_bf16(int64_t m, int64_t n, int64_t k, const uint32_t* a, int64_t lda, const uint32_t* b, float* c,
+                      bool add, RowSupport support = {}) {
+  detail::tiled<detail::Bf16Products, false>(m, n, (k + 1) / 2, a, lda, b, c, add, support);
+}
+#endif
 
 }  // namespace dmcf::cpu

@@ -26,7 +26,7 @@ namespace {
 
 const char* const kUsage =
     "usage: dmcf bench (--model M | --config C) [--particles N[,N...]] [--steps K] [--sph-frames F]\n"
-    "                  [--threads T] [--spacing DX]\n"
+    "                  [--threads T] [--spacing DX] [--precision P]\n"
     "  --model M         a model file (dmcf init, import-tf, train)\n"
     "  --config C        a model config: the model with random weights\n"
     "  --particles N,..  fluid particle counts, default 2304,15000 (the WaterRamps and WBC-SPH sizes)\n"
@@ -34,6 +34,7 @@ const char* const kUsage =
     "  --sph-frames F    timed SPH frames per size (median reported), default 5; 0 skips the solver\n"
     "  --threads T       CPU threads, default 2\n"
     "  --spacing DX      particle spacing of the scene in m, default half the model's finest search radius\n"
+    "  --precision P     float32 (default) or bfloat16 products in the convolutions (CPUs with AVX512-BF16)\n"
     "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
 
 // Median of fn's wall time in ms over `reps` runs after `warmup` runs.
@@ -106,17 +107,18 @@ int cmd_bench(const Args& args) {
   std::string model_path, config_path;
   std::vector<long> counts;
   long steps = 10, sph_frames = 5, threads = 2;
+  std::string precision = "float32";
   double spacing = 0;
   ArgParser p("dmcf bench", kUsage);
   p.value("--model", &model_path).value("--config", &config_path).custom("--particles", [&](const std::string& v) {
     for (const auto& n : split_list(v)) counts.push_back(to_integer<long>(n, 1));
   });
   p.integer("--steps", &steps, 1L).integer("--sph-frames", &sph_frames, 0L).integer("--threads", &threads, 1L);
-  p.real("--spacing", &spacing, 0, true);
+  p.real("--spacing", &spacing, 0, true).choice("--precision", &precision, {"float32", "bfloat16"});
   if (const auto code = p.parse(args)) return *code;
   if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};
-  configure_compute(static_cast<int>(threads));
+  configure_compute(static_cast<int>(threads), precision);
   ModelPtr model;
   std::string name;
   if (!model_path.empty()) {
@@ -129,8 +131,9 @@ int cmd_bench(const Args& args) {
   }
   model->eval();
   const double dx = spacing > 0 ? spacing : model->radius() / 2;
-  std::printf("%s: %dD, spacing %g, dt %g s; %ld threads; median of %ld model steps and %ld SPH frames\n\n",
-              name.c_str(), model->dim(), dx, model->dt(), threads, steps, sph_frames);
+  std::printf("%s: %dD, spacing %g, dt %g s; %ld threads, %s products; median of %ld model steps and %ld SPH "
+              "frames\n\n",
+              name.c_str(), model->dim(), dx, model->dt(), threads, precision.c_str(), steps, sph_frames);
   std::printf("| fluid | boundary | model ms/frame | SPH ms/frame | model/SPH |\n|---|---|---|---|---|\n");
   for (const long n : counts) {
     const Row r = bench_size(*model, n, dx, static_cast<int>(steps), static_cast<int>(sph_frames));

@@ -42,7 +42,7 @@ int cmd_evaluate(const Args& args) {
   if (!o.labels.empty() && o.labels.size() != o.models.size())
     return p.fail("--label: expected one per --model (" + std::to_string(o.models.size()) + "), got " +
                   std::to_string(o.labels.size()));
-  configure_compute(f.threads);
+  configure_compute(f.threads, f.precision);
   o.data = f.data;
   o.split = f.split;
   o.out = f.out;

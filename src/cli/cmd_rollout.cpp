@@ -25,7 +25,7 @@ int cmd_rollout(const Args& args) {
   p.value("--model", &model).required();
   add_common_flags(p, f);
   if (const auto code = p.parse(args)) return *code;
-  configure_compute(f.threads);
+  configure_compute(f.threads, f.precision);
 
   const eval::NamedModel m = eval::load_any_model(model);
   const auto scenes = eval::load_scenes(f.data, f.split, m.model->dim(), f.rollout.gravity);

@@ -13,7 +13,9 @@ const char* const kCommonFlagsHelp =
     "  --subsample F       keep a random fraction F of the fluid particles, kernels scaled by (1/F)^(1/dim)\n"
     "                      (paper Table 10)\n"
     "  --seed N            noise and subsampling draws (default 0)\n"
-    "  --threads N         intra-op threads (default: one per core)\n";
+    "  --threads N         intra-op threads (default: one per core)\n"
+    "  --precision P       float32 (default) or bfloat16: the convolutions' dense products in bfloat16, about\n"
+    "                      2e-3 relative off, faster on CPUs with AVX512-BF16 (builds for other CPUs refuse it)\n";
 
 void add_common_flags(ArgParser& p, CommonFlags& f) {
   eval::RolloutOptions& r = f.rollout;
@@ -35,6 +37,7 @@ void add_common_flags(ArgParser& p, CommonFlags& f) {
     if (!(r.subsample > 0 && r.subsample <= 1)) throw BadValue("a fraction in (0, 1]");
   });
   p.integer("--seed", &r.seed, std::uint64_t(0)).integer("--threads", &f.threads, 1);
+  p.choice("--precision", &f.precision, {"float32", "bfloat16"});
 }
 
 }  // namespace dmcf::cli

@@ -12,10 +12,11 @@ struct CommonFlags {
   std::string data, split = "test", out;
   eval::RolloutOptions rollout;
   int threads = 0;  // 0: one per core
+  std::string precision = "float32";  // of the convolutions' dense products (configure_compute)
 };
 
 // --data, --split, --out (--data and --out required), --steps, --trajectories, --gravity, --noise,
-// --subsample, --seed, --threads.
+// --subsample, --seed, --threads, --precision.
 void add_common_flags(ArgParser& p, CommonFlags& f);
 
 // Their usage lines.

@@ -1,9 +1,13 @@
 #include "runtime/compute.h"
 
 #include <ATen/Parallel.h>
+#include <c10/util/Exception.h>
 #include <dlfcn.h>
 
+#include "dmcf/ops.h"
+
 #include <algorithm>
+#include <stdexcept>
 #include <thread>
 
 #if defined(__GLIBC__)
@@ -12,7 +16,12 @@
 
 namespace dmcf {
 
-void configure_compute(int threads) {
+void configure_compute(int threads, const std::string& precision) {
+  try {
+    ops::set_matmul_precision(precision);
+  } catch (const c10::Error& e) {
+    throw std::invalid_argument(e.what_without_backtrace());
+  }
   at::set_num_threads(threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency())));
   // Looked up at run time: LibTorch may come with another BLAS (MKL in pip wheels), then this is a no-op.
   using SetThreads = void (*)(int);

@@ -4,6 +4,7 @@
 
 #include <sstream>
 
+#include "cpu/tiled_gemm.h"
 #include "test_helpers.h"
 
 using namespace dmcf::test;
@@ -325,4 +326,35 @@ TEST_CASE("cconv - empty outputs or inputs or edge lists give zeros of the right
     CHECK(out[2].abs().max().item<float>() == 0.0f);
     CHECK(out[1].abs().max().item<float>() > 0.0f);
   }
+}
+
+TEST_CASE("cconv - bfloat16 products are opt-in, close to float32, and refused where the build lacks them",
+          "[ops]") {
+  // 300 points with ~60 neighbours each: a dense im2col, whose products the precision governs.
+  at::manual_seed(21);
+  const at::Tensor pts = random_points(300, 2).to(at::kFloat);
+  EdgeList e = brute_force_neighbors(pts, pts, 0.25, false);
+  const at::Tensor filters = at::randn({1, 4, 4, 8, 16}), features = at::randn({300, 8});
+  const at::Tensor ext = at::full({1, 1}, 0.5);
+  const auto run = [&] {
+    return dmcf::ops::cconv(filters, pts, ext, at::zeros({3}), pts, features, empty_importance(), e.index,
+                            empty_importance(), e.row_splits, true, "ball_to_cube_volume_preserving");
+  };
+  CHECK(dmcf::ops::matmul_precision() == "float32");
+  const at::Tensor f32 = run();
+  CHECK_THROWS_WITH(dmcf::ops::set_matmul_precision("float16"), Catch::Contains("expected \"float32\" or"));
+  if (!dmcf::cpu::bf16_gemm_available()) {
+    CHECK_THROWS_WITH(dmcf::ops::set_matmul_precision("bfloat16"), Catch::Contains("AVX512-BF16"));
+    CHECK(dmcf::ops::matmul_precision() == "float32");
+    return;
+  }
+  dmcf::ops::set_matmul_precision("bfloat16");
+  CHECK(dmcf::ops::matmul_precision() == "bfloat16");
+  const at::Tensor bf16 = run();
+  dmcf::ops::set_matmul_precision("float32");
+  const double err = rel_err(bf16, f32);
+  INFO("relative difference " << err);
+  CHECK(err > 1e-5);  // the bfloat16 products ran
+  CHECK(err < 1e-2);
+  CHECK(at::equal(run(), f32));  // and float32 is back
 }

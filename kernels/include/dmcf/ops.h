@@ -79,4 +79,9 @@ TransposedNeighbors transpose_neighbors(const at::Tensor& neighbors_index, const
 // Voxel-lattice query points of one scale (cconv.md 5).
 at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& voxel_size, int64_t stride);
 
+// The precision of the CPU convolutions' dense forward products, process-wide: "float32" (default) or
+// "bfloat16" (inference on CPUs with AVX512-BF16: products ~2e-3 relative off; throws where the build lacks it).
+void set_matmul_precision(const std::string& precision);
+std::string matmul_precision();
+
 }  // namespace dmcf::ops
