@@ -296,6 +296,17 @@ def main():
     check(got_cells == cells and len(got_cells) == q.shape[0], "query_points lattice cells (deduplicated)")
     check(np.abs(qd[:, 2] - c[2]).max() <= 1e-6, "query_points: the ungridded axis sits at the mean")
 
+    # The product precision: float32 by default; bfloat16 either takes effect or is refused with the reason.
+    d = torch.ops.dmcf
+    check(d.matmul_precision() == "float32", "matmul_precision defaults to float32")
+    try:
+        d.set_matmul_precision("bfloat16")
+        check(d.matmul_precision() == "bfloat16", "set_matmul_precision('bfloat16') takes effect")
+        d.set_matmul_precision("float32")
+    except RuntimeError as e:
+        check("AVX512-BF16" in str(e), "set_matmul_precision('bfloat16') refused for the ISA")
+    check(d.matmul_precision() == "float32", "set_matmul_precision('float32') restores float32")
+
     if failures:
         print(f"{len(failures)} check(s) failed")
         return 1
