@@ -47,7 +47,7 @@ at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, cons
       const T* f = in.features.data_ptr<T>();
       const EdgeFeatures<T> pair{FeatureMode::Sum, f, f, static_cast<int>(s.cin), s.num_inp};
       apply(in.list<Index>(), in.corners<T, Index>(g), pair, g.num_cells(), in.filters.data_ptr<T>(),
-            static_cast<int>(s.cout), out.data_ptr<T>(), Write::Set);
+            static_cast<int>(s.cout), out.data_ptr<T>(), Write::Set, bf16_products().load());
     });
   });
   return out;

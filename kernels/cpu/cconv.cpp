@@ -65,7 +65,7 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
       apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
-            out.data_ptr<T>(), Write::Set);
+            out.data_ptr<T>(), Write::Set, bf16_products().load());
     });
   });
   return out;

@@ -524,7 +524,6 @@ struct Block {
   // dense for bfloat16 products (when apply() sets bf16): each row of a also rounded, in to_bf16_pairs form
   bool bf16 = false;
   std::vector<uint32_t> words;
-  int64_t word_row(int64_t k) const { return (k + 1) / 2; }
   RowSupport support(int C) const { return {cells_of.empty() ? nullptr : cells_of.data(), C}; }
 };
 
@@ -535,16 +534,16 @@ Block<T>& thread_block() {
   return block;
 }
 
-// The filters [k, cout] packed for bfloat16 dense products (pack_bf16_columns) when bf16_products() is on
-// and the tiles take cout columns; otherwise none, and apply() multiplies in T.
+// The filters [k, cout] packed for bfloat16 dense products (pack_bf16_columns) when asked for, the build has
+// them and the tiles take cout columns; otherwise none, and apply() multiplies in T.
 template <typename T>
-std::vector<uint32_t> bf16_filters([[maybe_unused]] const T* filters, [[maybe_unused]] int64_t k,
-                                   [[maybe_unused]] int cout) {
+std::vector<uint32_t> bf16_filters([[maybe_unused]] bool bf16, [[maybe_unused]] const T* filters,
+                                   [[maybe_unused]] int64_t k, [[maybe_unused]] int cout) {
   std::vector<uint32_t> packed;
 #if defined(DMCF_BF16_GEMM)
   if constexpr (std::is_same_v<T, float>) {
-    if (bf16_products().load(std::memory_order_relaxed) && cout % Simd::kLanes == 0) {
-      packed.resize((k + 1) / 2 * cout);
+    if (bf16 && cout % Simd::kLanes == 0) {
+      packed.resize(bf16_words(k) * cout);
       pack_bf16_columns(k, cout, filters, packed.data());
     }
   }
@@ -568,7 +567,7 @@ void dense_product(const Block<T>& b, int64_t k, int C, const T* filters, [[mayb
                    int cout, T* out, bool add) {
 #if defined(DMCF_BF16_GEMM)
   if constexpr (std::is_same_v<T, float>) {
-    if (packed) return gemm_bf16(b.count, cout, k, b.words.data(), b.word_row(k), packed, out, add, b.support(C));
+    if (packed) return gemm_bf16(b.count, cout, k, b.words.data(), bf16_words(k), packed, out, add, b.support(C));
   }
 #endif
   gemm<T>(b.count, cout, k, b.a.data(), k, filters, out, add, false, b.support(C));
@@ -584,7 +583,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.dense = dense;
   if (dense) {
     b.a.assign(count * cells * C, T(0));
-    if (b.bf16) b.words.resize(count * b.word_row(int64_t(cells) * C));
+    if (b.bf16) b.words.resize(count * bf16_words(int64_t(cells) * C));
     const bool marked = cells <= 64;  // the GEMM then skips the cells a tile's rows do not touch
     b.cells_of.assign(marked ? count : 0, 0);
     for (int64_t rl = 0; rl < count; ++rl) {
@@ -596,7 +595,7 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
         return row + int64_t(cell) * C;
       });
       if (marked) b.cells_of[rl] = touched;
-      if (b.bf16) round_row(row, int64_t(cells) * C, b.words.data() + rl * b.word_row(int64_t(cells) * C));
+      if (b.bf16) round_row(row, int64_t(cells) * C, b.words.data() + rl * bf16_words(int64_t(cells) * C));
     }
     return;
   }
@@ -876,10 +875,11 @@ bool reads_few_sources(const EdgeCorners<T>& corners, int64_t rows, int64_t sour
 enum class Write { Set, Add };
 
 // out[r] (+)= sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
-// filters: [cells, C, cout] row-major; out: [rows, cout].
+// filters: [cells, C, cout] row-major; out: [rows, cout]. bf16: the dense im2col's products in bfloat16
+// where the build and shapes allow (bf16_filters); the operators ask for it in their forward only.
 template <typename T, typename Index>
 void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-           const T* filters, int cout, T* out, Write write) {
+           const T* filters, int cout, T* out, Write write, bool bf16 = false) {
   using Mat = detail::RowMajor<T>;
   const int C = f.channels;
   const auto clear = [&] {
@@ -904,7 +904,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
-  const std::vector<uint32_t> packed = dense ? detail::bf16_filters(filters, int64_t(cells) * C, cout)
+  const std::vector<uint32_t> packed = dense ? detail::bf16_filters(bf16, filters, int64_t(cells) * C, cout)
                                              : std::vector<uint32_t>();
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cstdint>
 #include <type_traits>
 #include <vector>
@@ -29,7 +30,8 @@ namespace dmcf::cpu {
 // Where a's rows may be nonzero: bit j of mask[i] set when a(i, [j * width, (j + 1) * width)) may hold
 // nonzeros (the dense im2col's touched kernel cells, at most 64). The tiles skip the ranges of k that are
 // zero in all their rows; nullptr: all of k. The bfloat16 products take k in pairs: a run of odd width may
-// also read one value on either side, which must be finite.
+// also multiply one value of a on either side (zero there, as outside the mask) by b's row, which must be
+// finite.
 struct RowSupport {
   const uint64_t* mask = nullptr;
   int width = 0;
@@ -65,8 +67,8 @@ struct Simd {
 };
 #endif
 
-// The products a tile multiplies: kPack consecutive elements of k per step (A: a's element type, of which a
-// row holds kPack values of k; B: b's, packed [k / kPack, n, kPack]).
+// The products a tile multiplies: kPack consecutive values of k per step. A: the element type of a and b,
+// each element kPack values of k (b packed [k / kPack, n] elements).
 struct FloatProducts {  // float32: one value of k a step, b row-major as given
   using A = float;
   static constexpr int kPack = 1;
@@ -233,9 +235,9 @@ void gemm(int64_t m, int64_t n, int64_t k, const T* a, int64_t lda, const T* b, 
     product(Eigen::Map<const Mat, 0, Stride>(a, m, k, Stride(lda)));
 }
 
-// bfloat16 products: an opt-in precision of the forward im2col products (set_matmul_precision), for
-// inference on CPUs with AVX512-BF16 (vdpbf16ps: 32 multiply-adds of bfloat16 pairs summed in float, twice a
-// float FMA's). Rounding a and b to bfloat16 (8 bits of mantissa) gives products about 2e-3 relative off.
+// bfloat16 products: an opt-in precision of the operators' forward im2col products (set_matmul_precision),
+// for inference on CPUs with AVX512-BF16 (vdpbf16ps: 32 multiply-adds of bfloat16 pairs summed in float,
+// twice a float FMA's). Rounding a and b to bfloat16 (8 bits of mantissa) gives products ~2e-3 relative off.
 constexpr bool bf16_gemm_available() {
 #if defined(DMCF_BF16_GEMM)
   return true;
@@ -244,15 +246,18 @@ constexpr bool bf16_gemm_available() {
 #endif
 }
 
-// The process-wide choice (false: float32), read at each operator call.
+// The process-wide choice (false: float32), read by the operators' forward at each call.
 inline std::atomic<bool>& bf16_products() {
   static std::atomic<bool> on{false};
   return on;
 }
 
+// The words of a row of k values in bfloat16 pairs.
+constexpr int64_t bf16_words(int64_t k) { return (k + 1) / 2; }
+
 #if defined(DMCF_BF16_GEMM)
-// x[0, n) rounded to bfloat16 (to nearest even) in pairs: word i holds x[2i] (low half) and x[2i + 1];
-// ceil(n / 2) words, the last padded with a zero.
+// x[0, n) rounded to bfloat16 (to nearest even; subnormals flush to zero) in pairs: word i holds x[2i]
+// (low half) and x[2i + 1]; bf16_words(n) words, the last padded with a zero.
 inline void to_bf16_pairs(const float* x, int64_t n, uint32_t* out) {
   int64_t j = 0;
   for (; j + 32 <= n; j += 32)
@@ -265,9 +270,9 @@ inline void to_bf16_pairs(const float* x, int64_t n, uint32_t* out) {
 }
 
 // b [k, n] (row-major) for gemm_bf16: word (q, j) holds b[2q, j] (low half) and b[2q + 1, j] (zero past k);
-// ceil(k / 2) * n words.
+// bf16_words(k) * n words.
 inline void pack_bf16_columns(int64_t k, int64_t n, const float* b, uint32_t* out) {
-  std::vector<uint32_t> even((n + 1) / 2), odd((n + 1) / 2, 0);
+  std::vector<uint32_t> even(bf16_words(n)), odd(bf16_words(n), 0);
   const auto half = [](const std::vector<uint32_t>& row, int64_t j) {
     return j % 2 == 0 ? row[j / 2] & 0xFFFFu : row[j / 2] >> 16;
   };
@@ -285,7 +290,8 @@ inline void pack_bf16_columns(int64_t k, int64_t n, const float* b, uint32_t* ou
 // from pack_bf16_columns; n a multiple of 16; k and support in values (not words).
 inline void gemm_bf16(int64_t m, int64_t n, int64_t k, const uint32_t* a, int64_t lda, const uint32_t* b, float* c,
                       bool add, RowSupport support = {}) {
-  detail::tiled<detail::Bf16Products, false>(m, n, (k + 1) / 2, a, lda, b, c, add, support);
+  assert(n % detail::Simd::kLanes == 0);
+  detail::tiled<detail::Bf16Products, false>(m, n, bf16_words(k), a, lda, b, c, add, support);
 }
 #endif
 

@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <sstream>
+#include <string>
+#include <tuple>
 
 #include "cpu/tiled_gemm.h"
 #include "test_helpers.h"
@@ -328,33 +330,63 @@ TEST_CASE("cconv - empty outputs or inputs or edge lists give zeros of the right
   }
 }
 
-TEST_CASE("cconv - bfloat16 products are opt-in, close to float32, and refused where the build lacks them",
-          "[ops]") {
-  // 300 points with ~60 neighbours each: a dense im2col, whose products the precision governs.
-  at::manual_seed(21);
-  const at::Tensor pts = random_points(300, 2).to(at::kFloat);
-  EdgeList e = brute_force_neighbors(pts, pts, 0.25, false);
-  const at::Tensor filters = at::randn({1, 4, 4, 8, 16}), features = at::randn({300, 8});
-  const at::Tensor ext = at::full({1, 1}, 0.5);
-  const auto run = [&] {
-    return dmcf::ops::cconv(filters, pts, ext, at::zeros({3}), pts, features, empty_importance(), e.index,
-                            empty_importance(), e.row_splits, true, "ball_to_cube_volume_preserving");
-  };
+TEST_CASE("cconv and ascc - bfloat16 products are opt-in, forward only, close to float32, and refused where "
+          "the build lacks them", "[ops]") {
+  struct Float32Again {  // later tests run in float32 whatever happens here
+    ~Float32Again() { dmcf::ops::set_matmul_precision("float32"); }
+  } restore;
   CHECK(dmcf::ops::matmul_precision() == "float32");
-  const at::Tensor f32 = run();
   CHECK_THROWS_WITH(dmcf::ops::set_matmul_precision("float16"), Catch::Contains("expected \"float32\" or"));
   if (!dmcf::cpu::bf16_gemm_available()) {
     CHECK_THROWS_WITH(dmcf::ops::set_matmul_precision("bfloat16"), Catch::Contains("AVX512-BF16"));
     CHECK(dmcf::ops::matmul_precision() == "float32");
     return;
   }
-  dmcf::ops::set_matmul_precision("bfloat16");
-  CHECK(dmcf::ops::matmul_precision() == "bfloat16");
-  const at::Tensor bf16 = run();
-  dmcf::ops::set_matmul_precision("float32");
-  const double err = rel_err(bf16, f32);
-  INFO("relative difference " << err);
-  CHECK(err > 1e-5);  // the bfloat16 products ran
-  CHECK(err < 1e-2);
-  CHECK(at::equal(run(), f32));  // and float32 is back
+  // Dense im2cols (~60 neighbours a point), whose products the precision governs: a 2D kernel (k = 16 * 8)
+  // and a 3D one of odd k (27 * 7), cconv and ascc; 16 outputs, which the tiles take.
+  at::manual_seed(21);
+  const at::Tensor none = empty_importance(), ext = at::full({1, 1}, 0.5), zero = at::zeros({3});
+  for (const int dims : {2, 3}) {
+    const at::Tensor pts = random_points(300, dims).to(at::kFloat);
+    EdgeList e = brute_force_neighbors(pts, pts, dims == 2 ? 0.25 : 0.4, false);
+    const int64_t cin = dims == 2 ? 8 : 7, side = dims == 2 ? 4 : 3;
+    const at::Tensor filters = at::randn({dims == 2 ? 1 : side, side, side, cin, 16}),
+                     features = at::randn({300, cin}), grad = at::randn({300, 16});
+    const std::string mapping = "ball_to_cube_volume_preserving";
+    struct Results {
+      at::Tensor cconv, ascc, cconv_grads[2], ascc_grads[2];
+    };
+    const auto run = [&] {
+      Results r;
+      r.cconv = dmcf::ops::cconv(filters, pts, ext, zero, pts, features, none, e.index, none, e.row_splits, true,
+                                 mapping);
+      r.ascc = dmcf::ops::ascc(filters, pts, ext, features, e.index, none, e.row_splits, true, mapping, "linear");
+      std::tie(r.cconv_grads[0], r.cconv_grads[1]) =
+          dmcf::ops::cconv_backward(grad, filters, pts, ext, zero, pts, features, none, e.index, none, e.row_splits,
+                                    true, mapping, false, "linear", true, true);
+      std::tie(r.ascc_grads[0], r.ascc_grads[1]) = dmcf::ops::ascc_backward(
+          grad, filters, pts, ext, features, e.index, none, e.row_splits, true, mapping, "linear", true, true);
+      return r;
+    };
+    const Results f32 = run();
+    dmcf::ops::set_matmul_precision("bfloat16");
+    CHECK(dmcf::ops::matmul_precision() == "bfloat16");
+    const Results bf16 = run();
+    dmcf::ops::set_matmul_precision("float32");
+    for (const auto& [name, got, want] : {std::tuple<const char*, at::Tensor, at::Tensor>{"cconv", bf16.cconv, f32.cconv},
+                                          {"ascc", bf16.ascc, f32.ascc}}) {
+      const double err = rel_err(got, want);
+      INFO(dims << "D " << name << ": relative difference " << err);
+      CHECK(err > 1e-5);  // the bfloat16 products ran
+      CHECK(err < 1e-2);
+    }
+    for (int i = 0; i < 2; ++i) {  // the gradients stay float32
+      INFO(dims << "D gradient " << i);
+      CHECK(at::equal(bf16.cconv_grads[i], f32.cconv_grads[i]));
+      CHECK(at::equal(bf16.ascc_grads[i], f32.ascc_grads[i]));
+    }
+    const Results again = run();
+    CHECK(at::equal(again.cconv, f32.cconv));  // and float32 is back
+    CHECK(at::equal(again.ascc, f32.ascc));
+  }
 }

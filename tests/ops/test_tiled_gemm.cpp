@@ -167,6 +167,9 @@ TEST_CASE("gemm_bf16 equals the naive product of the rounded inputs", "[ops]") {
             std::vector<uint32_t> aw(m * lda), bw((k + 1) / 2 * n);
             for (int64_t i = 0; i < m; ++i) dmcf::cpu::to_bf16_pairs(a.data() + i * k, k, aw.data() + i * lda);
             dmcf::cpu::pack_bf16_columns(k, n, b.data(), bw.data());
+            int pad = 0;  // odd k: the last words' upper halves (row k) are zero
+            for (int64_t j = 0; j < n && k % 2; ++j) pad += bw[(k / 2) * n + j] >> 16 != 0;
+            CHECK(pad == 0);
             std::vector<float> c = c0;
             const dmcf::cpu::RowSupport support = masked ? dmcf::cpu::RowSupport{mask.data(), width}
                                                          : dmcf::cpu::RowSupport{};
