@@ -521,7 +521,7 @@ struct Block {
   std::vector<int32_t> slot_of, touched, cell_start, cell_fill, slot_row;
   std::vector<T, CacheLineAllocator<T>> a;  // dense [count, cells * C] or sparse [slots, C]
   std::vector<uint64_t> cells_of;  // dense with at most 64 cells: each row's touched cells (RowSupport)
-  // dense for bfloat16 products (when apply() sets bf16): each row of a also rounded, in to_bf16_pairs form
+  // dense for bfloat16 products (build_block's rounded): each row of a also rounded, in to_bf16_pairs form
   bool bf16 = false;
   std::vector<uint32_t> words;
   RowSupport support(int C) const { return {cells_of.empty() ? nullptr : cells_of.data(), C}; }
@@ -638,7 +638,8 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
 
 template <typename T, typename Index>
 void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-                 bool dense, int64_t first, int64_t count, Block<T>& b) {
+                 bool dense, int64_t first, int64_t count, Block<T>& b, bool rounded = false) {
+  b.bf16 = rounded;
   switch (f.channels) {
     case 4: return fill_block<4>(list, corners, f, cells, dense, first, count, b);
     case 7: return fill_block<7>(list, corners, f, cells, dense, first, count, b);
@@ -904,17 +905,15 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool dense = detail::prefer_dense(live, list.rows, cells);
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
-  const std::vector<uint32_t> packed = dense ? detail::bf16_filters(bf16, filters, int64_t(cells) * C, cout)
-                                             : std::vector<uint32_t>();
+  const std::vector<uint32_t> packed = detail::bf16_filters(bf16 && dense, filters, int64_t(cells) * C, cout);
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
     detail::Block<T>& b = detail::thread_block<T>();
-    b.bf16 = !packed.empty();
     std::vector<T> tmp;
 #pragma omp for schedule(dynamic, 1)
     for (int64_t blk = 0; blk < blocks; ++blk) {
       const int64_t first = blk * bs, count = std::min(bs, list.rows - first);
-      detail::build_block(list, corners, f, cells, dense, first, count, b);
+      detail::build_block(list, corners, f, cells, dense, first, count, b, !packed.empty());
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
         detail::dense_product(b, int64_t(cells) * C, C, filters, packed.empty() ? nullptr : packed.data(), cout,
@@ -996,7 +995,6 @@ void filter_gradient(const EdgeList<Index>& list, const EdgeCorners<T>& corners,
     std::vector<T>& acc = partial[omp_get_thread_num()];
     acc.assign(size, T(0));
     detail::Block<T>& b = detail::thread_block<T>();
-    b.bf16 = false;  // the filter gradient multiplies in T
     std::vector<T> g;
 #pragma omp for schedule(static)
     for (int64_t blk = 0; blk < blocks; ++blk) {

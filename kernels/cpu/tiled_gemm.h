@@ -263,7 +263,7 @@ inline void to_bf16_pairs(const float* x, int64_t n, uint32_t* out) {
   for (; j + 32 <= n; j += 32)
     _mm512_storeu_si512(out + j / 2, (__m512i)_mm512_cvtne2ps_pbh(_mm512_loadu_ps(x + j + 16), _mm512_loadu_ps(x + j)));
   if (j == n) return;
-  const int t = static_cast<int>(n - j), words = (t + 1) / 2;
+  const int t = static_cast<int>(n - j), words = static_cast<int>(bf16_words(t));
   const __mmask16 lo = t >= 16 ? 0xFFFF : (1u << t) - 1, hi = t > 16 ? (1u << (t - 16)) - 1 : 0;
   const __m512bh v = _mm512_cvtne2ps_pbh(_mm512_maskz_loadu_ps(hi, x + j + 16), _mm512_maskz_loadu_ps(lo, x + j));
   _mm512_mask_storeu_epi32(out + j / 2, static_cast<__mmask16>((1u << words) - 1), (__m512i)v);

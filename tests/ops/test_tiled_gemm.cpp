@@ -15,6 +15,9 @@
 
 namespace {
 
+// The mask bits of a kernel's cells.
+uint64_t all_cells(int cells) { return cells == 64 ? ~uint64_t(0) : (uint64_t(1) << cells) - 1; }
+
 std::vector<float> random_values(int64_t n, std::mt19937& rng) {
   std::uniform_real_distribution<float> u(-1, 1);
   std::vector<float> v(n);
@@ -62,7 +65,7 @@ TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
       for (const int64_t m : {1, 5, 7, 12, 13, 47, 49, 101})
         for (const int density : {0, 1, 2}) {
           const int64_t k = int64_t(cells) * width;
-          const uint64_t all = cells == 64 ? ~uint64_t(0) : (uint64_t(1) << cells) - 1;
+          const uint64_t all = all_cells(cells);
           const uint64_t banned = rng() & rng() & all & ~(uint64_t(1) << 63);
           std::vector<uint64_t> mask(m);
           for (int64_t i = 0; i < m; ++i) {
@@ -146,11 +149,11 @@ TEST_CASE("gemm_bf16 equals the naive product of the rounded inputs", "[ops]") {
       for (const int64_t m : {1, 7, 8, 9, 16, 23, 49, 101})
         for (const bool masked : {false, true})
           for (const bool add : {false, true}) {
-            const int64_t k = int64_t(cells) * width, lda = (k + 1) / 2 + 3;  // padded rows of words
+            const int64_t k = int64_t(cells) * width, lda = dmcf::cpu::bf16_words(k) + 3;  // padded rows of words
             std::vector<uint64_t> mask(m, ~uint64_t(0));
             uint64_t banned = 0;
             if (masked) {
-              banned = rng() & rng() & ~(uint64_t(1) << 63) & (cells == 64 ? ~uint64_t(0) : (uint64_t(1) << cells) - 1);
+              banned = rng() & rng() & ~(uint64_t(1) << 63) & all_cells(cells);
               for (uint64_t& r : mask) r = rng() & ~banned;
             }
             std::vector<float> a(m * k), b(k * n), c0(m * n);
