@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include <csignal>
 #include <cstdlib>
 #include <map>
 #include <stdexcept>
@@ -74,6 +75,9 @@ void collective(const DistEnv& env, const char* what, F&& f) {
 }  // namespace
 
 ProcessGroup::ProcessGroup(const DistEnv& env) : env_(env), impl_(std::make_unique<Impl>()) {
+  // Gloo writes with writev, which raises SIGPIPE on a connection a dead rank reset: without this the signal
+  // kills the process before Gloo can report the broken pipe (Python, torch.distributed's usual host, ignores it).
+  std::signal(SIGPIPE, SIG_IGN);
   const std::chrono::milliseconds timeout = env.timeout;
   const bool loopback = env.master_addr == "localhost" || env.master_addr.rfind("127.", 0) == 0;
   const char* ifname = std::getenv("GLOO_SOCKET_IFNAME");

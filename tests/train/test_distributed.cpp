@@ -13,6 +13,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -94,6 +95,22 @@ int wait_rank(const Rank& r, double seconds) {
   kill(r.pid, SIGKILL);
   waitpid(r.pid, &status, 0);
   return -1;
+}
+
+// A wait status in words, for failure messages.
+std::string status_text(int s) {
+  if (s == -1) return "did not exit";
+  if (WIFEXITED(s)) return "exit code " + std::to_string(WEXITSTATUS(s));
+  if (WIFSIGNALED(s)) return std::string("killed by signal ") + strsignal(WTERMSIG(s));
+  return "wait status " + std::to_string(s);
+}
+
+// Whether the process ignores `sig`, from the SigIgn mask in /proc/PID/status.
+bool ignores(pid_t pid, int sig) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind("SigIgn:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1;
+  return false;
 }
 
 bool wait_for_rows(const fs::path& csv, std::size_t rows, double seconds) {
@@ -189,7 +206,8 @@ TEST_CASE("dmcf train on 2 processes: SIGINT on rank 1 stops both and rank 0 wri
   CHECK(wait_for_rows(out / "metrics.csv", 2, 30));
   kill(r1.pid, SIGINT);
   const int s0 = wait_rank(r0, 25), s1 = wait_rank(r1, 25);
-  INFO("rank 0: " << read(r0.err) << "\nrank 1: " << read(r1.err));
+  INFO("rank 0 (" << status_text(s0) << "): " << read(r0.err) << "\nrank 1 (" << status_text(s1)
+                   << "): " << read(r1.err));
   REQUIRE(s0 != -1);
   REQUIRE(s1 != -1);
   CHECK((WIFEXITED(s0) && WEXITSTATUS(s0) == 130));
@@ -223,6 +241,8 @@ TEST_CASE("dmcf train on 2 processes: a killed or frozen rank makes rank 0 exit 
   }
   for (auto& k : cases) {
     CHECK(wait_for_rows(k.out / "metrics.csv", 1, 30));
+    // A write to the dead rank's reset connection must fail in Gloo, not kill rank 0 with SIGPIPE.
+    CHECK(ignores(k.r0.pid, SIGPIPE));
     kill(k.r1.pid, k.sig);
   }
   for (auto& k : cases) {
@@ -233,7 +253,7 @@ TEST_CASE("dmcf train on 2 processes: a killed or frozen rank makes rank 0 exit 
     kill(k.r1.pid, SIGKILL);
     waitpid(k.r1.pid, nullptr, 0);
     const std::string err = read(k.r0.err);
-    INFO("rank 0 (" << took << " s): " << err);
+    INFO("rank 0 (" << status_text(s0) << " after " << took << " s): " << err);
     REQUIRE(s0 != -1);  // it exited by itself
     CHECK((WIFEXITED(s0) && WEXITSTATUS(s0) == 1));
     CHECK_THAT(err, Catch::Contains("rank 0 of 2") && Catch::Contains("failed") &&
