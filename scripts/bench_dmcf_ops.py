@@ -9,9 +9,20 @@ Uses Debian's python3-torch and the built libdmcf_ops.so. Timings are for compar
 run the two side by side, alternating.
 """
 import argparse
+import ctypes
 import time
 
 import torch
+
+
+def keep_freed_memory():
+    """Makes glibc keep freed memory in the heap rather than map each large output afresh: otherwise some
+    processes paid first-touch page faults on every call (conv_corners 15129 -> 15129: 5-11 ms against 0.5-0.7,
+    ~1,000 more faults a call under perf stat), while `dmcf bench`'s steps fault ~20 times each."""
+    libc = ctypes.CDLL("libc.so.6")
+    m_trim_threshold, m_mmap_threshold = -1, -3  # malloc.h
+    libc.mallopt(m_mmap_threshold, 1 << 30)
+    libc.mallopt(m_trim_threshold, 1 << 30)
 
 
 def main():
@@ -21,6 +32,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reps", type=int, default=20)
     args = ap.parse_args()
+    keep_freed_memory()
     torch.ops.load_library(args.libdir + "/libdmcf_ops.so")
     torch.set_num_threads(args.threads)
     d = torch.ops.dmcf
