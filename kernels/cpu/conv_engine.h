@@ -652,21 +652,19 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
   }
 }
 
-// Non-zero corner weights (an upper bound of the touched (row, cell) pairs), estimated from an evenly spread
-// sample of 4,096 corners: the count only steers the choice of strategy, and counting all of them on one
-// thread (~0.05 ms for each of DMCF's 15k-point lists, 41 calls a step) left the other threads waiting.
+// Non-zero corner weights (an upper bound of the touched (row, cell) pairs), estimated from 128 evenly spread
+// runs of 32 consecutive corners: the count only steers the choice of strategy, and runs cover every corner
+// of their edges. Counting all corners on one thread (~0.05 ms for each of DMCF's 15k-point lists, 41 calls a
+// step) left the other threads waiting, and so did 4,096 single corners spread evenly: each missed the cache
+// and the TLB (an 800k-corner list out of cache: 108 us a call, against 5 us for the runs).
 template <typename T>
 int64_t live_corners(const EdgeCorners<T>& corners) {
-  constexpr int64_t kSample = 4096;
-  if (corners.size <= kSample)
-    return std::count_if(corners.weight, corners.weight + corners.size, [](T w) { return w != T(0); });
-  // Corner i * size / 4096 plus i modulo the corners per edge (a stride that is a multiple of per_edge would
-  // read one corner of every edge), by shifts and a counter: a 64-bit division per sample made the estimate
-  // ~35 us a call.
-  static_assert(kSample == 1 << 12, "the shift below");
+  constexpr int64_t kRuns = 128, kRun = 32;
+  const auto live_in = [](const T* w, int64_t n) { return std::count_if(w, w + n, [](T x) { return x != T(0); }); };
+  if (corners.size <= kRuns * kRun) return live_in(corners.weight, corners.size);
+  static_assert(kRuns == 1 << 7 && kRuns * kRun == 1 << 12, "the shifts below");
   int64_t live = 0;
-  for (int64_t i = 0, k = 0; i < kSample; ++i, k = k + 1 == corners.per_edge ? 0 : k + 1)
-    live += corners.weight[std::min(((i * corners.size) >> 12) + k, corners.size - 1)] != T(0);
+  for (int64_t i = 0; i < kRuns; ++i) live += live_in(corners.weight + ((i * (corners.size - kRun)) >> 7), kRun);
   return (live * corners.size) >> 12;
 }
 
