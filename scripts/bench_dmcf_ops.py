@@ -16,13 +16,14 @@ import torch
 
 
 def keep_freed_memory():
-    """Makes glibc keep freed memory in the heap rather than map each large output afresh: otherwise some
-    processes paid first-touch page faults on every call (conv_corners 15129 -> 15129: 5-11 ms against 0.5-0.7,
-    ~1,000 more faults a call under perf stat), while `dmcf bench`'s steps fault ~20 times each."""
+    """glibc's malloc as configure_compute sets it for every dmcf subcommand (src/runtime/compute.cpp): without
+    it some processes mapped large outputs afresh on every call and paid their page faults (conv_corners
+    15129 -> 15129: 5-11 ms against 0.5-0.7, ~1,000 more faults a call under perf stat)."""
     libc = ctypes.CDLL("libc.so.6")
-    m_trim_threshold, m_mmap_threshold = -1, -3  # malloc.h
-    libc.mallopt(m_mmap_threshold, 1 << 30)
+    m_trim_threshold, m_top_pad, m_mmap_threshold = -1, -2, -3  # malloc.h
+    libc.mallopt(m_mmap_threshold, 256 << 20)
     libc.mallopt(m_trim_threshold, 1 << 30)
+    libc.mallopt(m_top_pad, 64 << 20)
 
 
 def main():

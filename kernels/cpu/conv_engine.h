@@ -653,19 +653,17 @@ void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, con
 }
 
 // Non-zero corner weights (an upper bound of the touched (row, cell) pairs), estimated from 128 evenly spread
-// runs of 32 consecutive corners: the count only steers the choice of strategy, and runs cover every corner
-// of their edges. Counting all corners on one thread (~0.05 ms for each of DMCF's 15k-point lists, 41 calls a
-// step) left the other threads waiting, and so did 4,096 single corners spread evenly: each missed the cache
-// and the TLB (an 800k-corner list out of cache: 108 us a call, against 5 us for the runs).
+// runs of 32 consecutive corners: the count only steers the choice of strategy, and 32 is a multiple of the
+// corners per edge (1, 2, 4 or 8), so a run holds each corner position equally often. It runs on one thread
+// while the others wait: single corners spread over the list each missed the cache and the TLB.
 template <typename T>
 int64_t live_corners(const EdgeCorners<T>& corners) {
   constexpr int64_t kRuns = 128, kRun = 32;
   const auto live_in = [](const T* w, int64_t n) { return std::count_if(w, w + n, [](T x) { return x != T(0); }); };
   if (corners.size <= kRuns * kRun) return live_in(corners.weight, corners.size);
-  static_assert(kRuns == 1 << 7 && kRuns * kRun == 1 << 12, "the shifts below");
   int64_t live = 0;
-  for (int64_t i = 0; i < kRuns; ++i) live += live_in(corners.weight + ((i * (corners.size - kRun)) >> 7), kRun);
-  return (live * corners.size) >> 12;
+  for (int64_t i = 0; i < kRuns; ++i) live += live_in(corners.weight + i * (corners.size - kRun) / kRuns, kRun);
+  return live * corners.size / (kRuns * kRun);
 }
 
 // Dense im2col when the corners of an average row cover at least half of the cells.

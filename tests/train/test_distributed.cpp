@@ -75,6 +75,7 @@ Rank start_rank(int rank, int port, int timeout_s, const std::vector<std::string
     setenv("DMCF_DIST_TIMEOUT", std::to_string(timeout_s).c_str(), 1);
     std::freopen(r.err.c_str(), "w", stderr);
     std::freopen("/dev/null", "w", stdout);
+    std::signal(SIGPIPE, SIG_DFL);  // an ignored signal stays ignored across exec: the test checks dmcf's own
     std::vector<const char*> argv{DMCF_BINARY};
     for (const auto& a : args) argv.push_back(a.c_str());
     argv.push_back(nullptr);
