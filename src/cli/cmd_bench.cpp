@@ -16,6 +16,7 @@
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "cli/common_flags.h"
 #include "config/config.h"
 #include "models/model_file.h"
 #include "runtime/compute.h"
@@ -114,7 +115,8 @@ int cmd_bench(const Args& args) {
     for (const auto& n : split_list(v)) counts.push_back(to_integer<long>(n, 1));
   });
   p.integer("--steps", &steps, 1L).integer("--sph-frames", &sph_frames, 0L).integer("--threads", &threads, 1L);
-  p.real("--spacing", &spacing, 0, true).choice("--precision", &precision, {"float32", "bfloat16"});
+  p.real("--spacing", &spacing, 0, true);
+  add_precision_flag(p, precision);
   if (const auto code = p.parse(args)) return *code;
   if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};

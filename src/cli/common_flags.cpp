@@ -37,7 +37,11 @@ void add_common_flags(ArgParser& p, CommonFlags& f) {
     if (!(r.subsample > 0 && r.subsample <= 1)) throw BadValue("a fraction in (0, 1]");
   });
   p.integer("--seed", &r.seed, std::uint64_t(0)).integer("--threads", &f.threads, 1);
-  p.choice("--precision", &f.precision, {"float32", "bfloat16"});
+  add_precision_flag(p, f.precision);
+}
+
+void add_precision_flag(ArgParser& p, std::string& precision) {
+  p.choice("--precision", &precision, {"float32", "bfloat16"});
 }
 
 }  // namespace dmcf::cli

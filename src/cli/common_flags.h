@@ -19,6 +19,9 @@ struct CommonFlags {
 // --subsample, --seed, --threads, --precision.
 void add_common_flags(ArgParser& p, CommonFlags& f);
 
+// --precision float32|bfloat16 (configure_compute's), also for `dmcf bench`.
+void add_precision_flag(ArgParser& p, std::string& precision);
+
 // Their usage lines.
 extern const char* const kCommonFlagsHelp;
 
