@@ -582,20 +582,21 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
   b.count = count;
   b.dense = dense;
   if (dense) {
-    b.a.assign(count * cells * C, T(0));
-    if (b.bf16) b.words.resize(count * bf16_words(int64_t(cells) * C));
+    const int64_t width = int64_t(cells) * C, words = bf16_words(width);
+    b.a.assign(count * width, T(0));
+    if (b.bf16) b.words.resize(count * words);
     const bool marked = cells <= 64;  // the GEMM then skips the cells a tile's rows do not touch
     b.cells_of.assign(marked ? count : 0, 0);
     for (int64_t rl = 0; rl < count; ++rl) {
       const int64_t r = first + rl;
-      T* row = b.a.data() + rl * cells * C;
+      T* row = b.a.data() + rl * width;
       uint64_t touched = 0;
       add_row_corners<kC>(list, corners, f, r, runs, [&](int32_t cell) {
         touched |= uint64_t(1) << (cell & 63);
         return row + int64_t(cell) * C;
       });
       if (marked) b.cells_of[rl] = touched;
-      if (b.bf16) round_row(row, int64_t(cells) * C, b.words.data() + rl * bf16_words(int64_t(cells) * C));
+      if (b.bf16) round_row(row, width, b.words.data() + rl * words);
     }
     return;
   }
