@@ -171,66 +171,76 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
 
   // Threads by the candidates to test (about 8k each), not by the queries: a coarse scale's 79 queries visit
   // ~800 candidates each (DMCF's 2,304 -> 79 search, r 0.08, ran on one thread: 0.22 -> 0.12 ms).
-  const double candidates = double(m) * (use_grid ? grid.candidates_per_query() : 32.0);
-  const int threads = static_cast<int>(std::clamp(candidates / 8192, 1.0, double(omp_get_max_threads())));
-  std::vector<std::vector<Hit>> hits(threads);
+  const double per_query = use_grid ? grid.candidates_per_query() : 32.0;
+  const int threads = static_cast<int>(std::clamp(double(m) * per_query / 8192, 1.0, double(omp_get_max_threads())));
+  // Queries in chunks of about 16k candidates, up to 16 a thread, taken dynamically: queries differ in their
+  // hits (DMCF's points are fluid, then the sparser walls; a coarse lattice has empty borders), and halves of
+  // the queries left one of two threads idle for a third of the search (DMCF's 15k step: 4.5 ms of one
+  // thread's time a step). Small searches keep one chunk a thread (32 of them cost a 4k-point search 15%).
+  const int64_t most_chunks = std::max<int64_t>(threads, std::min<int64_t>(m, 16 * int64_t(threads)));
+  const int64_t chunks = std::clamp<int64_t>(int64_t(double(m) * per_query / 16384), threads, most_chunks);
+  std::vector<std::vector<Hit>> hits(chunks);
   splits[0] = 0;
 #pragma omp parallel num_threads(threads)
-  for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
-    const int64_t q0 = m * t / threads, q1 = m * (t + 1) / threads;
-    // The hits are gathered in a local vector and moved to hits[t] at the end: growing hits[t] in place
-    // updated the threads' vector headers, which share a cache line, on every hit (DMCF's 2,304-point
-    // search ran no faster on 2 threads than on 1; 0.34 -> 0.12 ms).
-    std::vector<Hit> out;
+  {
     std::vector<size_t> runs;  // ends of the sorted runs of a query's hits, from its first hit
     std::vector<Hit> merged;
     std::vector<std::pair<size_t, T>> matches;
-    for (int64_t q = q0; q < q1; ++q) {
-      const T* x = queries + 3 * q;
-      const size_t begin = out.size();
-      auto consider = [&](int64_t j, const T* p) {
-        const T d2 = detail::squared_distance(p, x);
-        if (d2 > r2) return;
-        if (ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2]) return;
-        out.emplace_back(static_cast<int32_t>(j), d2);
-      };
-      // The candidates [s, e) of the grid's order.
-      auto consider_range = [&](int64_t s, int64_t e) {
-        for (; s < e; ++s) consider(grid.ids()[s], grid.coordinates() + 3 * s);
-      };
-      if (use_grid) {
-        // Each cell's hits ascend: with many candidates per query those runs are merged below (sorting rows
-        // of hundreds of hits, as a coarse scale's queries have, cost more than the search), else sorted.
-        runs.clear();
-        grid.for_each_candidate_row(x, radius, [&](int64_t first, int64_t cells) {
-          if (!merge) return consider_range(grid.cell_start(first), grid.cell_start(first + cells));
-          for (int64_t c = first; c < first + cells; ++c) {
-            consider_range(grid.cell_start(c), grid.cell_start(c + 1));
-            const size_t end = out.size() - begin;
-            if (end > (runs.empty() ? 0 : runs.back())) runs.push_back(end);
-          }
-        });
-      } else {
-        matches.clear();
-        nanoflann::SearchParams params;
-        params.sorted = false;
-        tree->radiusSearch(x, tree_r2, matches, params);
-        for (const auto& mt : matches) consider(static_cast<int64_t>(mt.first), points + 3 * mt.first);
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t chunk = 0; chunk < chunks; ++chunk) {
+      const int64_t q0 = m * chunk / chunks, q1 = m * (chunk + 1) / chunks;
+      // The hits are gathered in a local vector and moved to hits[chunk] at the end: growing hits[chunk] in place
+      // updated vector headers that share a cache line with other threads' on every hit (DMCF's 2,304-point
+      // search ran no faster on 2 threads than on 1; 0.34 -> 0.12 ms).
+      std::vector<Hit> out;
+      out.reserve(size_t(double(q1 - q0) * per_query * 0.5));  // a 2D grid's disk covers ~0.35 of its 3x3 cells
+      for (int64_t q = q0; q < q1; ++q) {
+        const T* x = queries + 3 * q;
+        const size_t begin = out.size();
+        auto consider = [&](int64_t j, const T* p) {
+          const T d2 = detail::squared_distance(p, x);
+          if (d2 > r2) return;
+          if (ignore_query_point && p[0] == x[0] && p[1] == x[1] && p[2] == x[2]) return;
+          out.emplace_back(static_cast<int32_t>(j), d2);
+        };
+        // The candidates [s, e) of the grid's order.
+        auto consider_range = [&](int64_t s, int64_t e) {
+          for (; s < e; ++s) consider(grid.ids()[s], grid.coordinates() + 3 * s);
+        };
+        if (use_grid) {
+          // Each cell's hits ascend: with many candidates per query those runs are merged below (sorting rows
+          // of hundreds of hits, as a coarse scale's queries have, cost more than the search), else sorted.
+          runs.clear();
+          grid.for_each_candidate_row(x, radius, [&](int64_t first, int64_t cells) {
+            if (!merge) return consider_range(grid.cell_start(first), grid.cell_start(first + cells));
+            for (int64_t c = first; c < first + cells; ++c) {
+              consider_range(grid.cell_start(c), grid.cell_start(c + 1));
+              const size_t end = out.size() - begin;
+              if (end > (runs.empty() ? 0 : runs.back())) runs.push_back(end);
+            }
+          });
+        } else {
+          matches.clear();
+          nanoflann::SearchParams params;
+          params.sorted = false;
+          tree->radiusSearch(x, tree_r2, matches, params);
+          for (const auto& mt : matches) consider(static_cast<int64_t>(mt.first), points + 3 * mt.first);
+        }
+        if (merge)
+          detail::merge_sorted_runs(out.data() + begin, runs, merged, by_index);
+        else
+          std::sort(out.begin() + begin, out.end(), by_index);
+        splits[q + 1] = static_cast<int64_t>(out.size() - begin);
       }
-      if (merge)
-        detail::merge_sorted_runs(out.data() + begin, runs, merged, by_index);
-      else
-        std::sort(out.begin() + begin, out.end(), by_index);
-      splits[q + 1] = static_cast<int64_t>(out.size() - begin);
+      hits[chunk] = std::move(out);
     }
-    hits[t] = std::move(out);
   }
   for (int64_t q = 0; q < m; ++q) splits[q + 1] += splits[q];
   auto [index, distances] = alloc(splits[m]);
-#pragma omp parallel num_threads(threads)
-  for (int t = omp_get_thread_num(); t < threads; t += omp_get_num_threads()) {
-    int64_t o = splits[m * t / threads];
-    for (const Hit& h : hits[t]) {
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int64_t chunk = 0; chunk < chunks; ++chunk) {
+    int64_t o = splits[m * chunk / chunks];
+    for (const Hit& h : hits[chunk]) {
       index[o] = h.first;
       if (distances) distances[o] = h.second;
       ++o;
