@@ -235,24 +235,34 @@ void compute_corners_into(const FilterGeometry<T>& geometry, int64_t rows, const
     for (int64_t chunk = 0; chunk < chunks; ++chunk) {
       const int64_t e0 = chunk * kChunk, n = std::min<int64_t>(kChunk, num_edges - e0);
       int64_t r = std::upper_bound(splits, splits + rows + 1, e0) - splits - 1;  // the row holding edge e0
-      for (int i = 0; i < n; ++i) {
-        const int64_t e = e0 + i;
-        while (splits[r + 1] <= e) ++r;
-        const int64_t j = src[e];
-        const T* a = row_pos + 3 * r;
-        const T* b = src_pos + 3 * j;
-        x[i] = b[0] - a[0];
-        y[i] = b[1] - a[1];
-        z[i] = b[2] - a[2];
+      // Row by row: the row's position, extents and scale are read once, and each row's edges run as a loop
+      // of independent iterations (one edge at a time with the row found per edge, this gather took half
+      // the corners' time).
+      for (int64_t e = e0, end = e0 + n; e < end; ++r) {
+        const int64_t row_end = std::min(splits[r + 1], end);
+        const T ax = row_pos[3 * r], ay = row_pos[3 * r + 1], az = row_pos[3 * r + 2];
         T ext[3];
         extents.of_row(r, ext);
-        ex[i] = ext[0];
-        ey[i] = ext[1];
-        ez[i] = ext[2];
-        T s = normalize ? row_scale[r] : T(1);
-        if (edge_importance) s *= edge_importance[e];
-        if (src_importance) s *= src_importance[j];
-        scale[i] = s;
+        const T rs = normalize ? row_scale[r] : T(1);
+        const int i0 = static_cast<int>(e - e0), count = static_cast<int>(row_end - e);
+        const Index* sj = src + e;
+        const T* ei = edge_importance ? edge_importance + e : nullptr;
+#pragma omp simd
+        for (int k = 0; k < count; ++k) {
+          const int64_t j = sj[k];
+          const T* b = src_pos + 3 * j;
+          x[i0 + k] = b[0] - ax;
+          y[i0 + k] = b[1] - ay;
+          z[i0 + k] = b[2] - az;
+          ex[i0 + k] = ext[0];
+          ey[i0 + k] = ext[1];
+          ez[i0 + k] = ext[2];
+          T s = rs;
+          if (ei) s *= ei[k];
+          if (src_importance) s *= src_importance[j];
+          scale[i0 + k] = s;
+        }
+        e = row_end;
       }
       detail::map_chunk(geometry.mapping, static_cast<int>(n), x, y, z, ex, ey, ez);
       detail::store_corners(geometry, static_cast<int>(n), x, y, z, scale, cell + e0 * per_edge,
