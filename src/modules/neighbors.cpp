@@ -1,7 +1,11 @@
 #include "modules/neighbors.h"
 
 #include <ATen/ATen.h>
+#include <ATen/Dispatch.h>
+#include <ATen/Parallel.h>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "dmcf/ops.h"
@@ -15,9 +19,39 @@ Window parse_window(const std::string& name) {
   throw std::invalid_argument("window: expected one of none, poly6, peak, got '" + name + "'");
 }
 
+namespace {
+
+// The windows of cconv.md 2 on q = squared distance / radius^2, in the order of operations of their ATen form
+// below (so both give the same values).
+template <typename T>
+T window_of(Window window, T q) {
+  if (window == Window::Poly6) {
+    const T t = T(1) - q;
+    return std::clamp(t * t * t, T(0), T(1));
+  }
+  return T(1) - T(2) * std::sqrt(q) + q;  // peak: (1 - sqrt(q))^2
+}
+
+}  // namespace
+
 at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window) {
   if (window == Window::None) return at::empty({0}, squared_distances.options());
   at::NoGradGuard no_grad;
+  // On the CPU one pass over the distances: the ATen expression's four passes, each a parallel region and a
+  // fresh tensor, cost DMCF's 15k step ~40 regions.
+  if (squared_distances.is_cpu() && squared_distances.is_contiguous() &&
+      (squared_distances.scalar_type() == at::kFloat || squared_distances.scalar_type() == at::kDouble)) {
+    at::Tensor out = at::empty_like(squared_distances);
+    AT_DISPATCH_FLOATING_TYPES(squared_distances.scalar_type(), "window_importance", [&] {
+      const scalar_t* d2 = squared_distances.data_ptr<scalar_t>();
+      scalar_t* w = out.data_ptr<scalar_t>();
+      const auto r2 = static_cast<scalar_t>(radius * radius);
+      at::parallel_for(0, squared_distances.numel(), 1 << 15, [&](int64_t lo, int64_t hi) {
+        for (int64_t i = lo; i < hi; ++i) w[i] = window_of(window, d2[i] / r2);
+      });
+    });
+    return out;
+  }
   const at::Tensor q = squared_distances / (radius * radius);
   if (window == Window::Poly6) return at::clamp(at::pow(1 - q, 3), 0, 1);
   return 1 - 2 * at::sqrt(q) + q;  // peak: (1 - sqrt(q))^2

@@ -118,6 +118,25 @@ TEST_CASE("without_coincident: filtering the list with self edges equals the sea
                     Catch::Contains("no squared distances"));
 }
 
+TEST_CASE("window_importance: the CPU loop gives the ATen expression's values exactly", "[ops]") {
+  at::manual_seed(12);
+  for (const auto dtype : {at::kFloat, at::kDouble})
+    for (const auto window : {dmcf::Window::Poly6, dmcf::Window::Peak}) {
+      const double radius = 0.037;
+      // Beyond the radius too (poly6 clamps there), and at 0 and the radius exactly.
+      at::Tensor d2 = (at::rand({70001}, at::TensorOptions().dtype(dtype)) * 1.2 * radius * radius);
+      d2[0] = 0;
+      d2[1] = radius * radius;
+      // A strided view takes the ATen expression, the contiguous tensor the loop.
+      const at::Tensor strided = at::stack({d2, d2}, 1).select(1, 0);
+      REQUIRE(!strided.is_contiguous());
+      const at::Tensor got = dmcf::window_importance(d2, radius, window);
+      const at::Tensor want = dmcf::window_importance(strided, radius, window);
+      CHECK(got.is_contiguous());
+      CHECK(at::equal(got, want));
+    }
+}
+
 TEST_CASE("ContinuousConv: invalid options are refused", "[ops]") {
   CHECK_THROWS_WITH(dmcf::ContinuousConv(dmcf::ContinuousConvOptions(3, 2, {3, 3}, 0.3)),
                     Catch::Contains("kernel_size"));
