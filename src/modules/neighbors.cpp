@@ -32,6 +32,26 @@ T window_of(Window window, T q) {
   return T(1) - T(2) * std::sqrt(q) + q;  // peak: (1 - sqrt(q))^2
 }
 
+// values[perm] for perm a permutation of values' positions (transpose_neighbors' edge_of, int64); on the CPU
+// in parallel, where LibTorch 1.13's index_select of a 1-D tensor ran on one thread (DMCF's 15k step: 6
+// gathers of ~180k edges, 0.6% of it).
+at::Tensor permuted(const at::Tensor& values, const at::Tensor& perm) {
+  if (!values.is_cpu() || !values.is_contiguous() || values.dim() != 1 || values.numel() != perm.numel() ||
+      !perm.is_contiguous() || perm.scalar_type() != at::kLong ||
+      (values.scalar_type() != at::kFloat && values.scalar_type() != at::kDouble))
+    return values.index_select(0, perm);
+  at::Tensor out = at::empty_like(values);
+  AT_DISPATCH_FLOATING_TYPES(values.scalar_type(), "permuted", [&] {
+    const scalar_t* v = values.data_ptr<scalar_t>();
+    const int64_t* from = perm.data_ptr<int64_t>();
+    scalar_t* o = out.data_ptr<scalar_t>();
+    at::parallel_for(0, perm.numel(), 1 << 15, [&](int64_t lo, int64_t hi) {
+      for (int64_t i = lo; i < hi; ++i) o[i] = v[from[i]];
+    });
+  });
+  return out;
+}
+
 }  // namespace
 
 at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window) {
@@ -90,7 +110,7 @@ NeighborList transposed(const NeighborList& list, int64_t num_points) {
   NeighborList out;
   out.index = t.index;
   out.row_splits = t.row_splits;
-  out.importance = list.importance.numel() ? list.importance.index_select(0, t.edge_of) : list.importance;
+  out.importance = list.importance.numel() ? permuted(list.importance, t.edge_of) : list.importance;
   return out;
 }
 

@@ -118,6 +118,19 @@ TEST_CASE("without_coincident: filtering the list with self edges equals the sea
                     Catch::Contains("no squared distances"));
 }
 
+TEST_CASE("transposed: the lists of the swapped search, importances included", "[ops]") {
+  at::manual_seed(13);
+  // Enough edges (~60k) for the importances' parallel gather.
+  const at::Tensor a = points(3000, true), b = points(1000, true);
+  const dmcf::NeighborList ab = dmcf::find_neighbors(a, b, 0.08, dmcf::Window::Poly6, false);
+  const dmcf::NeighborList want = dmcf::find_neighbors(b, a, 0.08, dmcf::Window::Poly6, false);
+  REQUIRE(ab.index.size(0) > 50000);
+  const dmcf::NeighborList got = dmcf::transposed(ab, a.size(0));
+  CHECK(at::equal(got.index, want.index));
+  CHECK(at::equal(got.row_splits, want.row_splits));
+  CHECK(at::equal(got.importance, want.importance));
+}
+
 TEST_CASE("window_importance: the CPU loop gives the ATen expression's values exactly", "[ops]") {
   at::manual_seed(12);
   for (const auto dtype : {at::kFloat, at::kDouble})
