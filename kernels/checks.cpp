@@ -130,7 +130,7 @@ bool device_neighbors_ok(const at::Tensor& index, const at::Tensor& splits, int6
 
 // The lists alone (index, row splits) on ref's device; returns the number of edges.
 int64_t check_lists(const char* op, const at::Tensor& index, const at::Tensor& splits, int64_t num_rows,
-                    int64_t num_sources, const at::Tensor& ref) {
+                    int64_t num_sources, const at::Tensor& ref, Values values = Values::Read) {
   require_defined(op, "neighbors_index", index);
   require_defined(op, "neighbors_row_splits", splits);
   if (index.dim() != 1) fail(op, "neighbors_index", "a 1-D tensor [E]", shape_of(index));
@@ -158,7 +158,7 @@ int64_t check_lists(const char* op, const at::Tensor& index, const at::Tensor& s
       fail(op, "neighbors_row_splits", "non-decreasing entries",
            "entry " + std::to_string(r + 1) + " = " + std::to_string(sp[r + 1]) + " < entry " + std::to_string(r) +
                " = " + std::to_string(sp[r]));
-  if (num_edges > 0) {
+  if (num_edges > 0 && values == Values::Read) {
     const auto [mn, mx] = value_range(index);
     if (mn < 0 || mx >= num_sources)
       fail(op, "neighbors_index", "values in [0, " + std::to_string(num_sources) + ") (number of input points)",
@@ -169,8 +169,8 @@ int64_t check_lists(const char* op, const at::Tensor& index, const at::Tensor& s
 
 int64_t check_neighbors(const char* op, const at::Tensor& index, const at::Tensor& importance,
                         const at::Tensor& splits, int64_t num_rows, int64_t num_sources, const at::Tensor& ref,
-                        const char* ref_name = "filters") {
-  const int64_t num_edges = check_lists(op, index, splits, num_rows, num_sources, ref);
+                        const char* ref_name = "filters", Values values = Values::Read) {
+  const int64_t num_edges = check_lists(op, index, splits, num_rows, num_sources, ref, values);
   check_importance(op, "neighbors_importance", importance, num_edges, ref, "one value per edge", ref_name);
   return num_edges;
 }
@@ -187,7 +187,7 @@ ConvSizes check_corner_inputs(const char* op, const at::Tensor& ref, const char*
                               const at::Tensor& out_positions, const at::Tensor& extents, const at::Tensor& offset,
                               const at::Tensor& inp_positions, const at::Tensor& inp_importance,
                               const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
-                              const at::Tensor& neighbors_row_splits) {
+                              const at::Tensor& neighbors_row_splits, Values values = Values::Read) {
   ConvSizes s{};
   check_positions(op, "out_positions", out_positions, -1, ref, "output points x 3", ref_name);
   check_positions(op, "inp_positions", inp_positions, -1, ref, "input points x 3", ref_name);
@@ -198,7 +198,7 @@ ConvSizes check_corner_inputs(const char* op, const at::Tensor& ref, const char*
   check_like(op, "offset", offset, ref, ref_name);
   check_importance(op, "inp_importance", inp_importance, s.num_inp, ref, "one value per input point", ref_name);
   s.num_edges = check_neighbors(op, neighbors_index, neighbors_importance, neighbors_row_splits, s.num_out, s.num_inp,
-                                ref, ref_name);
+                                ref, ref_name, values);
   return s;
 }
 
@@ -235,10 +235,11 @@ ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tenso
                       const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
                       const at::Tensor& inp_features, const at::Tensor& inp_importance,
                       const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
-                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output) {
+                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output, Values values) {
   check_filters(op, filters);
   ConvSizes s = check_corner_inputs(op, filters, "filters", out_positions, extents, offset, inp_positions,
-                                    inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
+                                    inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
+                                    values);
   s.cin = filters.size(3);
   s.cout = filters.size(4);
   check_shape(op, "inp_features", inp_features, {s.num_inp, s.cin}, "input points x Cin of filters");
@@ -266,7 +267,7 @@ int64_t check_conv_corners(const char* op, c10::ArrayRef<int64_t> kernel_size, c
 
 void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
                          const c10::optional<at::Tensor>& weights, const at::Tensor& filters, int64_t num_edges,
-                         int per_edge) {
+                         int per_edge, Values values) {
   if (cells.has_value() != weights.has_value())
     fail(op, cells ? "corner_weights" : "corner_cells", "a tensor (corner_cells and corner_weights come together)",
          "None");
@@ -279,7 +280,7 @@ void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
   check_shape(op, "corner_weights", *weights, {num_edges, per_edge}, meaning.c_str());
   check_like(op, "corner_weights", *weights, filters, "filters");
   // The CPU engine indexes its im2col rows with the cells, zero weights included.
-  if (cells->is_cpu() && cells->numel() > 0) {
+  if (cells->is_cpu() && cells->numel() > 0 && values == Values::Read) {
     const auto [mn, mx] = value_range(*cells);
     const int64_t num_cells = filters.size(0) * filters.size(1) * filters.size(2);
     if (mn < 0 || mx >= num_cells)

@@ -14,6 +14,12 @@ namespace dmcf {
 impl::Mapping parse_mapping(const char* op, c10::string_view name);
 impl::Interpolation parse_interpolation(const char* op, c10::string_view name);
 
+// Whether a check reads the values of neighbour indices and corner cells (one pass over each) or leaves them
+// to the kernel: the CPU forward of cconv with given corners checks them block by block right before its fill
+// reads them (cpu::apply throws cpu::ValuesOutOfRange; the adapter then checks with Values::Read, which names
+// the bad argument).
+enum class Values { Read, LeftToKernel };
+
 // Sizes every convolution check derives.
 struct ConvSizes {
   int64_t num_out, num_inp, num_edges, cin, cout;
@@ -24,7 +30,8 @@ ConvSizes check_cconv(const char* op, const at::Tensor& filters, const at::Tenso
                       const at::Tensor& extents, const at::Tensor& offset, const at::Tensor& inp_positions,
                       const at::Tensor& inp_features, const at::Tensor& inp_importance,
                       const at::Tensor& neighbors_index, const at::Tensor& neighbors_importance,
-                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output = {});
+                      const at::Tensor& neighbors_row_splits, const at::Tensor& grad_output = {},
+                      Values values = Values::Read);
 
 // dmcf::conv_corners: kernel_size [D, H, W] >= 1 and the positions, extents, offset, importances and lists
 // as dmcf::cconv checks them, sharing out_positions' floating dtype and device. Returns the number of edges.
@@ -37,7 +44,7 @@ int64_t check_conv_corners(const char* op, c10::ArrayRef<int64_t> kernel_size, c
 // [num_edges, per_edge] on the filters' device.
 void check_given_corners(const char* op, const c10::optional<at::Tensor>& cells,
                          const c10::optional<at::Tensor>& weights, const at::Tensor& filters, int64_t num_edges,
-                         int per_edge);
+                         int per_edge, Values values = Values::Read);
 
 // dmcf::ascc and its backward.
 ConvSizes check_ascc(const char* op, const at::Tensor& filters, const at::Tensor& positions,

@@ -46,12 +46,20 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
                      const at::Tensor& neighbors_importance, const at::Tensor& neighbors_row_splits, bool align_corners,
                      c10::string_view coordinate_mapping, bool normalize, c10::string_view interpolation,
                      const c10::optional<at::Tensor>& corner_cells, const c10::optional<at::Tensor>& corner_weights) {
-  const ConvSizes s = check_cconv(kOp, filters, out_positions, extents, offset, inp_positions, inp_features,
-                                  inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits);
+  // With given corners the engine checks the indices and cells as it reads them (Values): a pass over each
+  // from memory cost DMCF's 15k step ~4% (41 calls). Without, the corner computation reads positions first.
+  const auto check = [&](Values values) {
+    const ConvSizes sizes = check_cconv(kOp, filters, out_positions, extents, offset, inp_positions, inp_features,
+                                        inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
+                                        {}, values);
+    check_given_corners(kOp, corner_cells, corner_weights, filters, sizes.num_edges,
+                        corners_per_edge(filters.sizes(), parse_interpolation(kOp, interpolation)), values);
+    return sizes;
+  };
+  const Values values = corner_cells ? Values::LeftToKernel : Values::Read;
+  const ConvSizes s = check(values);
   const auto mapping = parse_mapping(kOp, coordinate_mapping);
   const auto interp = parse_interpolation(kOp, interpolation);
-  check_given_corners(kOp, corner_cells, corner_weights, filters, s.num_edges,
-                      corners_per_edge(filters.sizes(), interp));
   const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);
   const CConvInputs in(filters, out_positions, extents, inp_positions, inp_features, inp_importance, neighbors_index,
                        neighbors_importance, neighbors_row_splits);
@@ -64,8 +72,13 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
       const auto corners = in.corners<T, Index>(g, normalize, cells, weights);
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
-      apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
-            out.data_ptr<T>(), Write::Set, bf16_products().load());
+      try {
+        apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
+              out.data_ptr<T>(), Write::Set, bf16_products().load(), values == Values::LeftToKernel);
+      } catch (const ValuesOutOfRange& e) {
+        check(Values::Read);  // throws, naming the argument
+        TORCH_CHECK(false, kOp, ": ", e.what(), " that the argument checks did not find");
+      }
     });
   });
   return out;

@@ -19,9 +19,11 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <stdexcept>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -342,7 +344,46 @@ struct EdgeFeatures {
   int64_t sources;  // rows of src
 };
 
+// apply()'s report that an edge's source or a corner's cell is out of range (asked for by check_values): the
+// caller then names the bad argument. Thrown after the parallel regions, with the output unspecified.
+struct ValuesOutOfRange : std::runtime_error {
+  ValuesOutOfRange() : std::runtime_error("dmcf: a neighbour index or corner cell out of range") {}
+};
+
 namespace detail {
+
+// Whether the edges of rows [r0, r1) read sources in [0, sources) and kernel cells in [0, cells) (as unsigned
+// values, so that negative ones fail too).
+template <typename T, typename Index>
+bool rows_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners, int64_t r0, int64_t r1, int cells,
+                   int64_t sources) {
+  const int64_t e0 = list.splits[r0], e1 = list.splits[r1];
+  if (e1 <= e0) return true;
+  using U = std::make_unsigned_t<Index>;
+  U src = 0;
+  for (int64_t e = e0; e < e1; ++e) src = std::max(src, static_cast<U>(list.src[e]));
+  uint32_t cell = 0;
+  const int per = corners.per_edge;
+  if (!list.edge_id) {
+    for (int64_t i = e0 * per; i < e1 * per; ++i) cell = std::max(cell, static_cast<uint32_t>(corners.cell[i]));
+  } else {
+    for (int64_t e = e0; e < e1; ++e)
+      for (int k = 0; k < per; ++k) cell = std::max(cell, static_cast<uint32_t>(corners.cell[list.edge_id[e] * per + k]));
+  }
+  return uint64_t(src) < uint64_t(sources) && cell < uint32_t(cells);
+}
+
+// rows_in_range of all rows, in parallel; throws ValuesOutOfRange.
+template <typename T, typename Index>
+void require_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners, int cells, int64_t sources) {
+  constexpr int64_t kRows = 1024;
+  const int64_t chunks = (list.rows + kRows - 1) / kRows;
+  bool ok = true;
+#pragma omp parallel for schedule(dynamic, 1) reduction(&& : ok) if (list.splits[list.rows] > kSerialEdges)
+  for (int64_t c = 0; c < chunks; ++c)
+    ok = rows_in_range(list, corners, c * kRows, std::min(list.rows, (c + 1) * kRows), cells, sources) && ok;
+  if (!ok) throw ValuesOutOfRange();
+}
 
 template <typename T>
 using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -885,9 +926,11 @@ enum class Write { Set, Add };
 // out[r] (+)= sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
 // filters: [cells, C, cout] row-major; out: [rows, cout]. bf16: the dense im2col's products in bfloat16
 // where the build and shapes allow (bf16_filters); the operators ask for it in their forward only.
+// check_values: the sources and cells are checked here (ValuesOutOfRange), the im2col's block by block just
+// before its fill reads them.
 template <typename T, typename Index>
 void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-           const T* filters, int cout, T* out, Write write, bool bf16 = false) {
+           const T* filters, int cout, T* out, Write write, bool bf16 = false, bool check_values = false) {
   using Mat = detail::RowMajor<T>;
   const int C = f.channels;
   const auto clear = [&] {
@@ -902,10 +945,12 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const double im2col = detail::im2col_cost<T>(live, list.rows, cells, C, cout, pairs);
   const double transform = transformable ? detail::transform_cost<T>(live, f.sources, cells, C, cout, pairs) : INFINITY;
   if (cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform)) {
+    if (check_values) detail::require_in_range(list, corners, cells, f.sources);
     clear();
     return detail::apply_direct(list, corners, f, cells, filters, cout, out);
   }
   if (transform < im2col) {
+    if (check_values) detail::require_in_range(list, corners, cells, f.sources);
     clear();
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   }
@@ -913,6 +958,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   const std::vector<uint32_t> packed = detail::bf16_filters(bf16 && dense, filters, int64_t(cells) * C, cout);
+  std::atomic<bool> out_of_range{false};
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
     detail::Block<T>& b = detail::thread_block<T>();
@@ -920,6 +966,10 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
 #pragma omp for schedule(dynamic, 1)
     for (int64_t blk = 0; blk < blocks; ++blk) {
       const int64_t first = blk * bs, count = std::min(bs, list.rows - first);
+      if (check_values && !detail::rows_in_range(list, corners, first, first + count, cells, f.sources)) {
+        out_of_range.store(true, std::memory_order_relaxed);
+        continue;
+      }
       detail::build_block(list, corners, f, cells, dense, first, count, b, !packed.empty());
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
@@ -938,6 +988,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       }
     }
   }
+  if (out_of_range.load()) throw ValuesOutOfRange();
 }
 
 namespace detail {

@@ -129,3 +129,52 @@ TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16, 0, true);     // 3D, 8 corners an edge
 }
+
+TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour index or corner cell", "[ops]") {
+  // The engine checks these values itself when corners are given (block by block in the im2col, before the
+  // direct and transform-first products): corrupt the last edge, a middle one, or the last corner.
+  at::manual_seed(68);
+  const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
+  struct Case {
+    const char* path;
+    at::Tensor out, inp;
+    double radius;
+    int64_t cin, cout;
+  };
+  const std::vector<Case> cases = {{"transform-first", fine2, coarse2, 0.3, 16, 16},
+                                   {"dense im2col", coarse2, fine2, 0.3, 16, 16},
+                                   {"direct", coarse2, fine2, 0.3, 24, 4},
+                                   {"sparse im2col", fine2, fine2, 0.02, 3, 4}};
+  for (const auto dtype : {at::kDouble, at::kFloat})
+    for (const Case& c : cases) {
+      INFO(c.path << (dtype == at::kFloat ? " float32" : " float64"));
+      const auto opts = at::TensorOptions().dtype(dtype);
+      const at::Tensor out = c.out.to(dtype), inp = c.inp.to(dtype);
+      const auto nb = dmcf::ops::radius_search(inp, out, c.radius, false, true);
+      const at::Tensor importance = dmcf::naive::window_poly6(nb.distances / (c.radius * c.radius));
+      const at::Tensor extents = at::full({1, 1}, 2 * c.radius, opts), offset = at::zeros({3}, opts);
+      const at::Tensor none = at::empty({0}, opts);
+      const auto corners = dmcf::ops::conv_corners({1, 8, 8}, out, extents, offset, inp, none, nb.index, importance,
+                                                   nb.row_splits, true, "ball_to_cube_volume_preserving", false,
+                                                   "linear");
+      const at::Tensor filters = at::randn({1, 8, 8, c.cin, c.cout}, opts);
+      const at::Tensor feats = at::randn({inp.size(0), c.cin}, opts);
+      const auto call = [&](const at::Tensor& index, const at::Tensor& cells) {
+        return dmcf::ops::cconv(filters, out, extents, offset, inp, feats, none, index, importance, nb.row_splits,
+                                true, "ball_to_cube_volume_preserving", false, "linear",
+                                dmcf::ops::Corners{cells, corners.weights});
+      };
+      const int64_t edges = nb.index.size(0);
+      REQUIRE(edges > 100);
+      CHECK(call(nb.index, corners.cells).size(0) == out.size(0));
+      for (const int64_t e : {edges - 1, edges / 2})
+        for (const int64_t bad : {inp.size(0), int64_t(-1)}) {
+          at::Tensor index = nb.index.clone();
+          index[e] = bad;
+          CHECK_THROWS_WITH(call(index, corners.cells), Catch::Contains("neighbors_index") && Catch::Contains("values in [0, "));
+        }
+      at::Tensor cells = corners.cells.clone();
+      cells.view({-1})[cells.numel() - 1] = 64;
+      CHECK_THROWS_WITH(call(nb.index, cells), Catch::Contains("corner_cells") && Catch::Contains("values in [0, 64)"));
+    }
+}
