@@ -273,10 +273,12 @@ TEST_CASE("dmcf train: SIGINT writes a checkpoint and exits, a non-finite loss s
                                                  "  wmax: [0]\n  wmax_boundaries: []\n  validate_every: 0\n");
   const fs::path run = temp("run-sigint");
   fs::remove_all(run);
+  // The data set is made here, not in the child: a child's copy (exec drops its at-exit cleanup) was left in
+  // the temporary folder after each run.
+  const std::string data = tiny_data(), out = run.string(), config = cfg.string();
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
-    const std::string data = tiny_data(), out = run.string(), config = cfg.string();
     std::freopen("/dev/null", "w", stderr);
     execl(DMCF_BINARY, DMCF_BINARY, "train", "--config", config.c_str(), "--data", data.c_str(), "--out", out.c_str(),
           "--threads", "1", static_cast<char*>(nullptr));
