@@ -222,7 +222,7 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
         add_bias(bnd_convs_[l][s]->bias);
       }
       if (!denses_[l][s].is_empty()) {
-        out.addmm_(relu_h[s], denses_[l][s]->weight.t());
+        add_linear_product(out, relu_h[s], denses_[l][s]->weight);
         add_bias(denses_[l][s]->bias);
       }
       if (bias.defined()) out.add_(bias);

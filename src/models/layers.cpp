@@ -1,5 +1,6 @@
 #include "models/layers.h"
 
+#include <ATen/Parallel.h>
 #include <torch/nn/init.h>
 #include <torch/torch.h>
 
@@ -13,6 +14,18 @@ torch::nn::Linear glorot_dense(int64_t cin, int64_t cout) {
   torch::nn::init::xavier_uniform_(d->weight);
   d->bias.zero_();
   return d;
+}
+
+void add_linear_product(at::Tensor& out, const at::Tensor& x, const at::Tensor& weight) {
+  const int64_t rows = out.size(0);
+  const bool graph = at::GradMode::is_enabled() && (out.requires_grad() || x.requires_grad() || weight.requires_grad());
+  if (graph || !out.is_cpu() || rows < 8192 || !out.is_contiguous()) {
+    out.addmm_(x, weight.t());
+    return;
+  }
+  at::parallel_for(0, rows, 4096, [&](int64_t lo, int64_t hi) {
+    out.slice(0, lo, hi).addmm_(x.slice(0, lo, hi), weight.t());
+  });
 }
 
 at::Tensor pad_to3(const at::Tensor& t) {

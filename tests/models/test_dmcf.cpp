@@ -2,6 +2,7 @@
 // over fluid and boundary particles, so momentum is conserved without walls), advection and the gravity
 // frame, the fluid-neighbour counts kept for the loss, and the import of the reference TF checkpoint.
 #include <ATen/ATen.h>
+#include <ATen/Parallel.h>
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
@@ -13,6 +14,7 @@
 
 #include "config/config.h"
 #include "models/dmcf.h"
+#include "models/layers.h"
 #include "models/model_file.h"
 #include "models/tf_checkpoint.h"
 #include "support/naive_ops.h"
@@ -145,6 +147,27 @@ namespace {
 const std::string kLiquid3d = std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/dmcf/Liquid3d/ckpt";
 
 }  // namespace
+
+TEST_CASE("add_linear_product: the row ranges on threads give addmm's product; with gradients it is addmm_", "[train]") {
+  at::manual_seed(21);
+  const int threads = at::get_num_threads();
+  at::set_num_threads(2);  // the row ranges need two threads even on a one-core machine
+  const at::Tensor x = at::randn({20000, 32}), w = at::randn({16, 32}), base = at::randn({20000, 16});
+  const at::Tensor want = base.addmm(x, w.t());
+  {
+    torch::NoGradGuard no_grad;
+    at::Tensor out = base.clone();
+    dmcf::add_linear_product(out, x, w);
+    CHECK(at::allclose(out, want, 1e-5, 1e-5));
+  }
+  const at::Tensor wg = w.clone().requires_grad_(true);
+  at::Tensor out = base.clone();
+  dmcf::add_linear_product(out, x, wg);
+  out.sum().backward();
+  CHECK(at::allclose(out.detach(), want, 1e-5, 1e-5));
+  CHECK(at::allclose(wg.grad(), at::ones({20000, 16}).t().mm(x), 1e-4, 1e-4));
+  at::set_num_threads(threads);
+}
 
 TEST_CASE("TF checkpoint: the Liquid3d reference imports completely", "[train]") {
   const auto vars = dmcf::read_tf_checkpoint(kLiquid3d);
