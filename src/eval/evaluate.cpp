@@ -1,7 +1,6 @@
 #include "eval/evaluate.h"
 
 #include <ATen/ATen.h>
-#include <ATen/Parallel.h>
 
 #include <algorithm>
 #include <chrono>
@@ -172,31 +171,29 @@ FrameMetrics frame_metrics(const Rollout& r, double dt, const MetricOptions& o) 
   const at::Tensor VG = (G.slice(0, 1) - G.slice(0, 0, T - 1)).div(dt).contiguous();
   const metrics::Trajectory vpred{VP.data_ptr<float>(), T - 1, n, dim}, vgt{VG.data_ptr<float>(), T - 1, n, dim};
 
-  // Frames in parallel (the metrics' own parallel regions then run serially inside): on small sets one parallel
-  // region per rollout instead of several per frame.
+  // Frame after frame, each metric parallel inside. (Frames in parallel, the metrics then serial inside, took
+  // 5.7 against 5.4 s of metrics on 2 cores for two test drops of 445 and 946 particles, 120 frames.)
   auto& v = m.values;
   std::vector<uint8_t> exact(std::size_t(frames), 1);
-  at::parallel_for(0, frames, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t f = begin; f < end; ++f) {
-      const std::size_t i = std::size_t(f);
-      const metrics::Points p = pred.frame(f), g = gt.frame(f);
-      v[kMeanDistance][i] = metrics::mean_distance(p, g);
-      v[kMse][i] = metrics::mse(p, g);
-      if (evaluated_frame(f, o.emd_every, T)) {
-        const auto e = metrics::emd(p, g);
-        v[kEmd][i] = e.value;
-        exact[i] = e.exact;
-      }
-      if (evaluated_frame(f, o.sinkhorn_every, T)) {
-        const auto ps = gather(p, subset), gs = gather(g, subset);
-        const int64_t k = int64_t(subset.size());
-        v[kSinkhorn][i] = metrics::sinkhorn({ps.data(), k, dim}, {gs.data(), k, dim});
-      }
-      v[kChamfer][i] = metrics::chamfer(p, g).value;
-      if (f >= 1) v[kVelKl][i] = metrics::vel_kl(vpred.frame(f - 1), vgt.frame(f - 1));
-      v[kMaxDensity][i] = metrics::max_density_error(p, g, boundary, o.r0);
+  for (int64_t f = 0; f < frames; ++f) {
+    const std::size_t i = std::size_t(f);
+    const metrics::Points p = pred.frame(f), g = gt.frame(f);
+    v[kMeanDistance][i] = metrics::mean_distance(p, g);
+    v[kMse][i] = metrics::mse(p, g);
+    if (evaluated_frame(f, o.emd_every, T)) {
+      const auto e = metrics::emd(p, g);
+      v[kEmd][i] = e.value;
+      exact[i] = e.exact;
     }
-  });
+    if (evaluated_frame(f, o.sinkhorn_every, T)) {
+      const auto ps = gather(p, subset), gs = gather(g, subset);
+      const int64_t k = int64_t(subset.size());
+      v[kSinkhorn][i] = metrics::sinkhorn({ps.data(), k, dim}, {gs.data(), k, dim});
+    }
+    v[kChamfer][i] = metrics::chamfer(p, g).value;
+    if (f >= 1) v[kVelKl][i] = metrics::vel_kl(vpred.frame(f - 1), vgt.frame(f - 1));
+    v[kMaxDensity][i] = metrics::max_density_error(p, g, boundary, o.r0);
+  }
   m.emd_exact = std::all_of(exact.begin(), exact.end(), [](uint8_t e) { return e != 0; });
   if (frames >= 3) {
     const at::Tensor gd = r.gravity.to(at::kDouble).contiguous();
