@@ -23,8 +23,12 @@ void add_linear_product(at::Tensor& out, const at::Tensor& x, const at::Tensor& 
     out.addmm_(x, weight.t());
     return;
   }
+  // LibTorch 1.13's OpenMP parallel_for does not carry the caller's thread-local state (GradMode) to its
+  // threads: without the guard and detached inputs a weight that requires grad would record a graph there.
+  const at::Tensor xd = x.detach(), wt = weight.detach().t();
   at::parallel_for(0, rows, 4096, [&](int64_t lo, int64_t hi) {
-    out.slice(0, lo, hi).addmm_(x.slice(0, lo, hi), weight.t());
+    at::NoGradGuard no_grad;
+    out.slice(0, lo, hi).addmm_(xd.slice(0, lo, hi), wt);
   });
 }
 

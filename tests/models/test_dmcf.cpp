@@ -154,13 +154,16 @@ TEST_CASE("add_linear_product: the row ranges on threads give addmm's product; w
   at::set_num_threads(2);  // the row ranges need two threads even on a one-core machine
   const at::Tensor x = at::randn({20000, 32}), w = at::randn({16, 32}), base = at::randn({20000, 16});
   const at::Tensor want = base.addmm(x, w.t());
+  const at::Tensor wg = w.clone().requires_grad_(true);
   {
+    // A Linear's weight requires grad: under no_grad the product records no graph, on any thread.
     torch::NoGradGuard no_grad;
     at::Tensor out = base.clone();
-    dmcf::add_linear_product(out, x, w);
+    dmcf::add_linear_product(out, x, wg);
     CHECK(at::allclose(out, want, 1e-5, 1e-5));
+    CHECK(!out.requires_grad());
+    CHECK(!out.grad_fn());
   }
-  const at::Tensor wg = w.clone().requires_grad_(true);
   at::Tensor out = base.clone();
   dmcf::add_linear_product(out, x, wg);
   out.sum().backward();
