@@ -52,12 +52,17 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
     const ConvSizes sizes = check_cconv(kOp, filters, out_positions, extents, offset, inp_positions, inp_features,
                                         inp_importance, neighbors_index, neighbors_importance, neighbors_row_splits,
                                         {}, values);
+    parse_mapping(kOp, coordinate_mapping);
     check_given_corners(kOp, corner_cells, corner_weights, filters, sizes.num_edges,
                         corners_per_edge(filters.sizes(), parse_interpolation(kOp, interpolation)), values);
     return sizes;
   };
-  const Values values = corner_cells ? Values::LeftToKernel : Values::Read;
-  const ConvSizes s = check(values);
+  Values values = corner_cells ? Values::LeftToKernel : Values::Read;
+  ConvSizes s = check(values);
+  if (values == Values::LeftToKernel && (s.cin == 0 || s.cout == 0)) {  // the engine then reads nothing
+    values = Values::Read;
+    s = check(values);
+  }
   const auto mapping = parse_mapping(kOp, coordinate_mapping);
   const auto interp = parse_interpolation(kOp, interpolation);
   const auto cells = contiguous(corner_cells), weights = contiguous(corner_weights);

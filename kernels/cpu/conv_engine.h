@@ -359,9 +359,8 @@ bool rows_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners, i
                    int64_t sources) {
   const int64_t e0 = list.splits[r0], e1 = list.splits[r1];
   if (e1 <= e0) return true;
-  using U = std::make_unsigned_t<Index>;
-  U src = 0;
-  for (int64_t e = e0; e < e1; ++e) src = std::max(src, static_cast<U>(list.src[e]));
+  uint64_t src = 0;
+  for (int64_t e = e0; e < e1; ++e) src = std::max(src, static_cast<uint64_t>(static_cast<int64_t>(list.src[e])));
   uint32_t cell = 0;
   const int per = corners.per_edge;
   if (!list.edge_id) {
@@ -370,7 +369,7 @@ bool rows_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners, i
     for (int64_t e = e0; e < e1; ++e)
       for (int k = 0; k < per; ++k) cell = std::max(cell, static_cast<uint32_t>(corners.cell[list.edge_id[e] * per + k]));
   }
-  return uint64_t(src) < uint64_t(sources) && cell < uint32_t(cells);
+  return src < uint64_t(sources) && cell < uint32_t(cells);
 }
 
 // rows_in_range of all rows, in parallel; throws ValuesOutOfRange.

@@ -95,19 +95,19 @@ TEST_CASE("engine strategies: ascc with narrow outputs (direct, transform-first)
 TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions match the naive reference", "[ops]") {
   at::manual_seed(61);
   const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
-  // Many rows, few sources, wide filters: transform-first forward (narrow ones: the im2col).
+  // Many rows, few sources, wide filters: transform-first forward (narrow ones: the direct products).
   check_pair(fine2, coarse2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(fine2, coarse2, 0.3, {1, 8, 8});
   // Few rows, many sources: dense forward; transform-first feature gradient, by-source filter gradient.
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16);
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 7, 8);  // dense, DMCF's fluid features (a fixed-size fill of 7)
-  // Fine-to-coarse with DMCF's widths: the fill sums runs of edges in registers; narrow outputs take the
-  // direct products of fixed widths.
+  // Fine-to-coarse with DMCF's widths: the fill sums runs of edges in registers (the dense im2col, narrow
+  // outputs too: few rows of many edges).
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 32, 16);
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 24, 4);
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 8, 4);
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 11, 16);  // DMCF's preprocessing: fluid and boundary features side by side
-  check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0: sparse im2col
+  check_pair(fine2, fine2, 0.02, {1, 8, 8});   // scale 0, narrow: the direct products
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 8);  // the same with widths the fill has fixed-size loops for
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 16, 3);  // sparse, with corners of weight zero
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16, 3);  // dense, the same
@@ -141,10 +141,11 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
     double radius;
     int64_t cin, cout;
   };
+  // The strategies these shapes take (seen with a temporary print in apply()).
   const std::vector<Case> cases = {{"transform-first", fine2, coarse2, 0.3, 16, 16},
                                    {"dense im2col", coarse2, fine2, 0.3, 16, 16},
-                                   {"direct", coarse2, fine2, 0.3, 24, 4},
-                                   {"sparse im2col", fine2, fine2, 0.02, 3, 4}};
+                                   {"direct", fine2, fine2, 0.02, 3, 4},
+                                   {"sparse im2col", fine2, fine2, 0.02, 16, 8}};
   for (const auto dtype : {at::kDouble, at::kFloat})
     for (const Case& c : cases) {
       INFO(c.path << (dtype == at::kFloat ? " float32" : " float64"));
@@ -176,5 +177,12 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
       at::Tensor cells = corners.cells.clone();
       cells.view({-1})[cells.numel() - 1] = 64;
       CHECK_THROWS_WITH(call(nb.index, cells), Catch::Contains("corner_cells") && Catch::Contains("values in [0, 64)"));
+      // No output channels: the engine reads nothing, the argument checks still read the values.
+      at::Tensor index = nb.index.clone();
+      index[edges - 1] = inp.size(0);
+      CHECK_THROWS_WITH(dmcf::ops::cconv(at::randn({1, 8, 8, c.cin, 0}, opts), out, extents, offset, inp, feats, none,
+                                         index, importance, nb.row_splits, true, "ball_to_cube_volume_preserving",
+                                         false, "linear", dmcf::ops::Corners{corners.cells, corners.weights}),
+                        Catch::Contains("neighbors_index") && Catch::Contains("values in [0, "));
     }
 }
