@@ -82,6 +82,14 @@ class UniformGrid {
     for (int a = 0; a < 3; ++a) cells *= double(std::min<int64_t>(dims_[a], 3));
     return cells * double(ids_.size()) / double(std::max<int64_t>(occupied_, 1));
   }
+  // About how many of them are hits: the ball of the radius over the box of 3 cells a side, in the grid's
+  // dimensions (the axes it spans with more than one cell; 2D data: a disk in 3 x 3 cells, 0.35).
+  double hits_per_query() const {
+    int spanned = 0;
+    for (int a = 0; a < 3; ++a) spanned += dims_[a] > 1;
+    constexpr double kBallOverBox[4] = {1.0, 2.0 / 3.0, 3.14159265358979 / 9.0, 4.0 * 3.14159265358979 / 81.0};
+    return candidates_per_query() * kBallOverBox[spanned];
+  }
   int64_t cell_start(int64_t cell) const { return start_[cell]; }
   const int64_t* ids() const { return ids_.data(); }
   const T* coordinates() const { return sorted_.data(); }
@@ -172,6 +180,7 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
   // Threads by the candidates to test (about 8k each), not by the queries: a coarse scale's 79 queries visit
   // ~800 candidates each (DMCF's 2,304 -> 79 search, r 0.08, ran on one thread: 0.22 -> 0.12 ms).
   const double per_query = use_grid ? grid.candidates_per_query() : 32.0;
+  const double hits_per_query = use_grid ? grid.hits_per_query() : 16.0;  // sizes each chunk's hit buffer
   const int threads = static_cast<int>(std::clamp(double(m) * per_query / 8192, 1.0, double(omp_get_max_threads())));
   // Queries in chunks of about 16k candidates, up to 16 a thread, taken dynamically: queries differ in their
   // hits (DMCF's points are fluid, then the sparser walls; a coarse lattice has empty borders), and halves of
@@ -193,7 +202,7 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
       // updated vector headers that share a cache line with other threads' on every hit (DMCF's 2,304-point
       // search ran no faster on 2 threads than on 1; 0.34 -> 0.12 ms).
       std::vector<Hit> out;
-      out.reserve(size_t(double(q1 - q0) * per_query * 0.5));  // a 2D grid's disk covers ~0.35 of its 3x3 cells
+      out.reserve(size_t(double(q1 - q0) * hits_per_query * 1.25));
       for (int64_t q = q0; q < q1; ++q) {
         const T* x = queries + 3 * q;
         const size_t begin = out.size();
