@@ -367,7 +367,8 @@ bool rows_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners, i
     for (int64_t i = e0 * per; i < e1 * per; ++i) cell = std::max(cell, static_cast<uint32_t>(corners.cell[i]));
   } else {
     for (int64_t e = e0; e < e1; ++e)
-      for (int k = 0; k < per; ++k) cell = std::max(cell, static_cast<uint32_t>(corners.cell[list.edge_id[e] * per + k]));
+      for (int k = 0; k < per; ++k)
+        cell = std::max(cell, static_cast<uint32_t>(corners.cell[list.edge_id[e] * per + k]));
   }
   return src < uint64_t(sources) && cell < uint32_t(cells);
 }

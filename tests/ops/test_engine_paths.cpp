@@ -172,7 +172,8 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
         for (const int64_t bad : {inp.size(0), int64_t(-1)}) {
           at::Tensor index = nb.index.clone();
           index[e] = bad;
-          CHECK_THROWS_WITH(call(index, corners.cells), Catch::Contains("neighbors_index") && Catch::Contains("values in [0, "));
+          CHECK_THROWS_WITH(call(index, corners.cells),
+                            Catch::Contains("neighbors_index") && Catch::Contains("values in [0, "));
         }
       at::Tensor cells = corners.cells.clone();
       cells.view({-1})[cells.numel() - 1] = 64;
