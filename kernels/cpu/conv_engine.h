@@ -944,14 +944,11 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool transformable = f.mode == FeatureMode::Source || (pairs && f.row == f.src && f.sources == list.rows);
   const double im2col = detail::im2col_cost<T>(live, list.rows, cells, C, cout, pairs);
   const double transform = transformable ? detail::transform_cost<T>(live, f.sources, cells, C, cout, pairs) : INFINITY;
-  if (cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform)) {
+  const bool direct = cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform);
+  if (direct || transform < im2col) {
     if (check_values) detail::require_in_range(list, corners, cells, f.sources);
     clear();
-    return detail::apply_direct(list, corners, f, cells, filters, cout, out);
-  }
-  if (transform < im2col) {
-    if (check_values) detail::require_in_range(list, corners, cells, f.sources);
-    clear();
+    if (direct) return detail::apply_direct(list, corners, f, cells, filters, cout, out);
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);
   }
   const bool dense = detail::prefer_dense(live, list.rows, cells);
