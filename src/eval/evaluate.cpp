@@ -174,7 +174,6 @@ FrameMetrics frame_metrics(const Rollout& r, double dt, const MetricOptions& o) 
   // Frame after frame, each metric parallel inside. (Frames in parallel, the metrics then serial inside, took
   // 5.7 against 5.4 s of metrics on 2 cores for two test drops of 445 and 946 particles, 120 frames.)
   auto& v = m.values;
-  std::vector<uint8_t> exact(std::size_t(frames), 1);
   for (int64_t f = 0; f < frames; ++f) {
     const std::size_t i = std::size_t(f);
     const metrics::Points p = pred.frame(f), g = gt.frame(f);
@@ -183,7 +182,7 @@ FrameMetrics frame_metrics(const Rollout& r, double dt, const MetricOptions& o) 
     if (evaluated_frame(f, o.emd_every, T)) {
       const auto e = metrics::emd(p, g);
       v[kEmd][i] = e.value;
-      exact[i] = e.exact;
+      m.emd_exact = m.emd_exact && e.exact;
     }
     if (evaluated_frame(f, o.sinkhorn_every, T)) {
       const auto ps = gather(p, subset), gs = gather(g, subset);
@@ -194,7 +193,6 @@ FrameMetrics frame_metrics(const Rollout& r, double dt, const MetricOptions& o) 
     if (f >= 1) v[kVelKl][i] = metrics::vel_kl(vpred.frame(f - 1), vgt.frame(f - 1));
     v[kMaxDensity][i] = metrics::max_density_error(p, g, boundary, o.r0);
   }
-  m.emd_exact = std::all_of(exact.begin(), exact.end(), [](uint8_t e) { return e != 0; });
   if (frames >= 3) {
     const at::Tensor gd = r.gravity.to(at::kDouble).contiguous();
     const std::vector<double> gravity(gd.data_ptr<double>(), gd.data_ptr<double>() + gd.numel());
