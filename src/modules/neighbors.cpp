@@ -32,13 +32,18 @@ T window_of(Window window, T q) {
   return T(1) - T(2) * std::sqrt(q) + q;  // peak: (1 - sqrt(q))^2
 }
 
+// Whether a loop over t's raw values can stand in for an ATen expression: a contiguous float or double CPU
+// tensor.
+bool raw_loop_fits(const at::Tensor& t) {
+  return t.is_cpu() && t.is_contiguous() && (t.scalar_type() == at::kFloat || t.scalar_type() == at::kDouble);
+}
+
 // values[perm] for perm a permutation of values' positions (transpose_neighbors' edge_of, int64); on the CPU
 // in parallel, where LibTorch 1.13's index_select of a 1-D tensor ran on one thread (DMCF's 15k step: 6
 // gathers of ~180k edges, 0.6% of it).
 at::Tensor permuted(const at::Tensor& values, const at::Tensor& perm) {
-  if (!values.is_cpu() || !values.is_contiguous() || values.dim() != 1 || values.numel() != perm.numel() ||
-      !perm.is_contiguous() || perm.scalar_type() != at::kLong ||
-      (values.scalar_type() != at::kFloat && values.scalar_type() != at::kDouble))
+  if (!raw_loop_fits(values) || values.dim() != 1 || values.numel() != perm.numel() || !perm.is_contiguous() ||
+      perm.scalar_type() != at::kLong)
     return values.index_select(0, perm);
   at::Tensor out = at::empty_like(values);
   AT_DISPATCH_FLOATING_TYPES(values.scalar_type(), "permuted", [&] {
@@ -59,8 +64,7 @@ at::Tensor window_importance(const at::Tensor& squared_distances, double radius,
   at::NoGradGuard no_grad;
   // On the CPU one pass over the distances: the ATen expression's four passes, each a parallel region and a
   // fresh tensor, cost DMCF's 15k step ~40 regions.
-  if (squared_distances.is_cpu() && squared_distances.is_contiguous() &&
-      (squared_distances.scalar_type() == at::kFloat || squared_distances.scalar_type() == at::kDouble)) {
+  if (raw_loop_fits(squared_distances)) {
     at::Tensor out = at::empty_like(squared_distances);
     AT_DISPATCH_FLOATING_TYPES(squared_distances.scalar_type(), "window_importance", [&] {
       const scalar_t* d2 = squared_distances.data_ptr<scalar_t>();
