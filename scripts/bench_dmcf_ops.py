@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The operator calls of a DMCF step on the bench lattice, one at a time: min of repeated calls, in ms.
 
-    python3 scripts/bench_dmcf_ops.py [build/lib] [--side 48] [--threads 2] [--reps 20]
+    python3 scripts/bench_dmcf_ops.py [build/lib] [--side 48] [--threads 2] [--reps 20] [--precision float32]
 
 Side 48 is the WaterRamps size (2,304 points), 123 about the WBC-SPH size (15k); scales 1-3 are DMCF's voxel
 lattices of strides 2, 4, 8 over a jittered lattice of spacing 0.005 m, with the radii of configs/wbc_sph.yaml.
@@ -32,11 +32,14 @@ def main():
     ap.add_argument("--side", type=int, default=48)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reps", type=int, default=20)
+    ap.add_argument("--precision", choices=["float32", "bfloat16"], default="float32",
+                    help="of the forward's dense products (dmcf::set_matmul_precision)")
     args = ap.parse_args()
     keep_freed_memory()
     torch.ops.load_library(args.libdir + "/libdmcf_ops.so")
     torch.set_num_threads(args.threads)
     d = torch.ops.dmcf
+    d.set_matmul_precision(args.precision)
     torch.manual_seed(0)
     n, dx = args.side, 0.005
     grid = torch.stack(torch.meshgrid(torch.arange(float(n)), torch.arange(float(n)), indexing="ij"), -1)

@@ -5,16 +5,19 @@
 // kernel (48 x 4 register blocks) packs b for every such block; with AVX-512 and n a multiple of 16, register
 // tiles of 8 rows x 32 or 16 rows x 16 columns read b in place (it stays in L2 across the blocks) and a by
 // broadcasts: DMCF's scale-0 layers (15k rows, k = 64 * 32, n = 32) ran 1.6-1.8x faster than with Eigen.
-// With AVX2 and FMA (16 registers of 8 floats), tiles of 6 rows x 16 or 12 rows x 8 columns and n a multiple
+// Where the caller says which kernel cells each row touches (RowSupport), the AVX-512 tiles multiply only
+// those per row (tile_per_row), the others the cells any of their rows touches. With AVX2 and FMA (16 registers of 8 floats), tiles of 6 rows x 16 or 12 rows x 8 columns and n a multiple
 // of 8. Other shapes and types use Eigen.
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cassert>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
@@ -89,12 +92,97 @@ struct Bf16Products {  // bfloat16 pairs of k (one 32-bit word of a, two rows of
 };
 #endif
 
+// One kernel cell's steps [p0, p1) of k (p1 > p0) for the rows i < 8 of a group whose bit i is set in M,
+// their accumulators acc[i][NP * kLanes] in memory between cells. One function per subset of rows, called
+// through a table: a switch over the subsets inside the tile, its accumulators in registers, made GCC spill
+// them or fold b's loads into every multiply-add.
+template <class P, int NP, unsigned M>
+void masked_steps(float* acc, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, int64_t p0,
+                  int64_t p1) {
+  constexpr int W = Simd::kLanes;
+  Simd::Reg r[8][NP];
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < NP; ++j) r[i][j] = M >> i & 1 ? Simd::load(acc + (i * NP + j) * W) : Simd::zero();
+  int64_t p = p0;
+  do {  // p1 > p0: a loop that may run no step kept the accumulators on the stack
+    typename P::BReg bv[NP];
+    for (int j = 0; j < NP; ++j) {
+      bv[j] = P::load_b(b + p * n + W * j);
+      asm("" : "+v"(bv[j]));  // loaded once: for one or two rows GCC read b in each multiply-add
+    }
+    for (int i = 0; i < 8; ++i)
+      if (M >> i & 1)
+        for (int j = 0; j < NP; ++j) r[i][j] = P::madd(r[i][j], a[i * lda + p], bv[j]);
+  } while (++p < p1);
+  for (int i = 0; i < 8; ++i)
+    if (M >> i & 1)
+      for (int j = 0; j < NP; ++j) Simd::store(acc + (i * NP + j) * W, r[i][j]);
+}
+
+template <class P, int NP>
+using MaskedSteps = void (*)(float*, const typename P::A*, int64_t, const typename P::A*, int64_t, int64_t,
+                             int64_t);
+
+template <class P, int NP, size_t... M>
+constexpr std::array<MaskedSteps<P, NP>, sizeof...(M)> masked_table(std::index_sequence<M...>) {
+  return {&masked_steps<P, NP, unsigned(M)>...};
+}
+
+// masked_steps for every subset of 8 rows, by its mask.
+template <class P, int NP>
+inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps = masked_table<P, NP>(std::make_index_sequence<256>{});
+
+// Whether a tile of MR rows skips products per row and cell (tile_per_row) rather than the cells none of its
+// rows touches: full AVX-512 tiles (a row of DMCF's scale-0 layers touches 39.5 of 64 cells, 8 rows 59.7
+// together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
+// costs about as much as that many multiply-adds: 15k points, 4 -> 32 at 8 ran 1.08x slower, 11 -> 16 at 11
+// 1.2x; 8 -> 32 at 16 0.95x, 32 -> 32 at 64 0.73x).
+template <class P, int MR, int NP>
+constexpr bool skips_per_row(int width) {
+#if defined(__AVX512F__)
+  return (MR == 8 || MR == 16) && width % P::kPack == 0 && width / P::kPack * NP >= 16;
+#else
+  return false;
+#endif
+}
+
+// c (+)= the tile's product as gemm_tile's, each row multiplying only the cells its support names: per cell,
+// the rows that touch it in groups of 8 (masked_steps), the accumulators in memory between cells.
+template <class P, int MR, int NP>
+void tile_per_row(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
+                  bool add, RowSupport support) {
+  constexpr int W = Simd::kLanes;
+  alignas(64) float acc[MR][NP * W] = {};
+  uint64_t cells = 0;
+  for (int i = 0; i < MR; ++i) cells |= support.mask[i];
+  const int64_t steps = support.width / P::kPack;
+  for (; cells != 0; cells &= cells - 1) {
+    const int cell = __builtin_ctzll(cells);
+    const int64_t p0 = cell * steps, p1 = std::min(k, p0 + steps);
+    if (p0 >= p1) break;
+    for (int g = 0; g < MR; g += 8) {
+      unsigned rows = 0;
+      for (int i = 0; i < 8; ++i) rows |= unsigned(support.mask[g + i] >> cell & 1) << i;
+      if (rows) kMaskedSteps<P, NP>[rows](acc[g], a + g * lda, lda, b, n, p0, p1);
+    }
+  }
+  for (int i = 0; i < MR; ++i)
+    for (int j = 0; j < NP; ++j) {
+      float* out = c + i * n + W * j;
+      const Simd::Reg v = Simd::load(acc[i] + W * j);
+      Simd::store(out, add ? Simd::add(Simd::load(out), v) : v);
+    }
+}
+
 // One tile: MR rows of c, kLanes * NP columns starting at b and c; a(i, p) is a[i * lda + p], or
 // a[p * lda + i] when kTransA (p counts steps of P::kPack values of k, as do k and lda); support: the tile's
 // rows' (not with kTransA), in values of k.
 template <class P, int MR, int NP, bool kTransA>
 inline void gemm_tile(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
                       bool add, RowSupport support) {
+  if constexpr (!kTransA)
+    if (support.mask && skips_per_row<P, MR, NP>(support.width))
+      return tile_per_row<P, MR, NP>(k, a, lda, b, n, c, add, support);
   constexpr int W = Simd::kLanes;
   Simd::Reg acc[MR][NP];
   for (int i = 0; i < MR; ++i)

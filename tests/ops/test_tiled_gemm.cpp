@@ -1,7 +1,8 @@
 // The engine's dense products (kernels/cpu/tiled_gemm.h) against a naive triple loop: every tile height
 // remainder (m up to 2 full tiles and the rest, then several strips of rows), widths that take one- and
-// two-register panels or fall back to Eigen, a read transposed, and c = a * b against c += a * b; the
-// bfloat16 products (where the build has them) against the float64 product of the rounded inputs.
+// two-register panels or fall back to Eigen, a read transposed, c = a * b against c += a * b, and rows with
+// their own touched cells; the bfloat16 products (where the build has them) against the float64 product of
+// the rounded inputs.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -60,7 +61,8 @@ TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
   // are zero, except in cells that no row's mask names: NaN there, which only skipping them keeps out.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-1, 1);
-  for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {63, 1}, {64, 1}, {64, 3}})
+  // Widths of 16 and 32 take the AVX-512 tiles' skips per row and cell (tiled_gemm.h, kMinCellSteps).
+  for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {63, 1}, {64, 1}, {64, 3}, {64, 16}, {64, 32}})
     for (const int64_t n : {8, 16, 32, 48})
       for (const int64_t m : {1, 5, 7, 12, 13, 47, 49, 101})
         for (const int density : {0, 1, 2}) {
