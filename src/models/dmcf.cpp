@@ -199,11 +199,9 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
       bnd_lists.push_back(find_neighbors(bnd, points[s], o.particle_radii[s], Window::Poly6, false));
       bnd_convs_[1][s]->add_corners(bnd_lists.back(), bnd, points[s]);
     }
-  std::vector<at::Tensor> h = {h0};
+  std::vector<at::Tensor> h = {h0}, relu_h = {at::relu(h0)};
   for (size_t l = 1; l < convs_.size(); ++l) {
-    std::vector<at::Tensor> relu_h;
-    for (const auto& t : h) relu_h.push_back(at::relu(t));
-    std::vector<at::Tensor> next;
+    std::vector<at::Tensor> next, next_relu;
     for (size_t s = 0; s < convs_[l].size(); ++s) {
       // The layers onto scale s summed in place into the first one's output (no layer's backward reads its
       // output), their biases added once.
@@ -225,11 +223,12 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
         add_linear_product(out, relu_h[s], denses_[l][s]->weight);
         add_bias(denses_[l][s]->bias);
       }
-      if (bias.defined()) out.add_(bias);
-      if (s < h.size() && h[s].size(1) == out.size(1)) out.add_(h[s]);  // residual where widths match
+      const bool residual = s < h.size() && h[s].size(1) == out.size(1);  // where widths match
+      next_relu.push_back(finish_layer(out, bias, residual ? h[s] : at::Tensor()));
       next.push_back(out);
     }
     h = std::move(next);
+    relu_h = std::move(next_relu);
   }
 
   // 7.-8. ASCC over fluid and boundary particles; boundary rows are dropped from the correction.
@@ -238,9 +237,9 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   at::Tensor o3;
   if (o.output == DmcfOptions::Output::Ascc) {
     const NeighborList ascc_list = ascc_->neighbors(P, &p0);
-    o3 = pad_to3(ascc_->forward(at::relu(h[0]), P, &ascc_list));
+    o3 = pad_to3(ascc_->forward(relu_h[0], P, &ascc_list));
   } else {
-    o3 = pad_to3(out_conv_->forward(at::relu(h[0]), P, x_star));
+    o3 = pad_to3(out_conv_->forward(relu_h[0], P, x_star));
   }
   const at::Tensor corrections = o3 * at::tensor(o.out_scale, opts).view({1, 3});
   const at::Tensor x_new = x_star + corrections.slice(0, 0, n);

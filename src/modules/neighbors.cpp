@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "dmcf/ops.h"
+#include "modules/raw_loop.h"
 
 namespace dmcf {
 
@@ -30,12 +31,6 @@ T window_of(Window window, T q) {
     return std::clamp(t * t * t, T(0), T(1));
   }
   return T(1) - T(2) * std::sqrt(q) + q;  // peak: (1 - sqrt(q))^2
-}
-
-// Whether a loop over t's raw values can stand in for an ATen expression: a contiguous float or double CPU
-// tensor.
-bool raw_loop_fits(const at::Tensor& t) {
-  return t.is_cpu() && t.is_contiguous() && (t.scalar_type() == at::kFloat || t.scalar_type() == at::kDouble);
 }
 
 // values[perm] for perm a permutation of values' positions (transpose_neighbors' edge_of, int64); on the CPU

@@ -8,6 +8,7 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -170,6 +171,36 @@ TEST_CASE("add_linear_product: the row ranges on threads give addmm's product; w
   CHECK(at::allclose(out.detach(), want, 1e-5, 1e-5));
   CHECK(at::allclose(wg.grad(), at::ones({20000, 16}).t().mm(x), 1e-4, 1e-4));
   at::set_num_threads(threads);
+}
+
+TEST_CASE("finish_layer: one pass equals ATen's bias, residual and relu; with gradients it is ATen's", "[train]") {
+  at::manual_seed(22);
+  for (const auto dtype : {at::kFloat, at::kDouble})
+    for (const bool with_bias : {false, true})
+      for (const bool with_residual : {false, true}) {
+        const auto opts = at::TensorOptions().dtype(dtype);
+        at::Tensor base = at::randn({5000, 24}, opts);
+        base.index_put_({0, 3}, NAN);  // relu keeps NaN
+        const at::Tensor bias = with_bias ? at::randn({24}, opts) : at::Tensor();
+        const at::Tensor residual = with_residual ? at::randn({5000, 24}, opts) : at::Tensor();
+        at::Tensor want_out = base.clone();
+        if (with_bias) want_out.add_(bias);
+        if (with_residual) want_out.add_(residual);
+        const at::Tensor want = at::relu(want_out);
+        at::Tensor out = base.clone();
+        const at::Tensor got = dmcf::finish_layer(out, bias, residual);
+        INFO("dtype " << dtype << " bias " << with_bias << " residual " << with_residual);
+        CHECK(at::equal(out.nan_to_num(7), want_out.nan_to_num(7)));
+        CHECK(at::equal(got.nan_to_num(7), want.nan_to_num(7)));
+        CHECK(std::isnan(got[0][3].item<double>()));
+      }
+  // A bias that requires grad: the sums and relu are recorded, as ATen's.
+  const at::Tensor bias = at::randn({8}).requires_grad_(true);
+  at::Tensor out = at::randn({100, 8});
+  const at::Tensor got = dmcf::finish_layer(out, bias, at::Tensor());
+  REQUIRE(got.grad_fn());
+  got.sum().backward();
+  CHECK(bias.grad().defined());
 }
 
 TEST_CASE("TF checkpoint: the Liquid3d reference imports completely", "[train]") {
