@@ -137,13 +137,18 @@ inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps = masked_table
 // together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
 // costs about as much as that many multiply-adds: 15k points, 4 -> 32 at 8 ran 1.08x slower, 11 -> 16 at 11
 // 1.2x; 8 -> 32 at 16 0.95x, 32 -> 32 at 64 0.73x).
-template <class P, int MR, int NP>
-constexpr bool skips_per_row(int width) {
+template <int MR>
+constexpr bool tile_skips_per_row() {
 #if defined(__AVX512F__)
-  return (MR == 8 || MR == 16) && width % P::kPack == 0 && width / P::kPack * NP >= 16;
+  return MR == 8 || MR == 16;
 #else
   return false;
 #endif
+}
+
+template <class P, int NP>
+constexpr bool cells_skip_per_row(int width) {
+  return width % P::kPack == 0 && width / P::kPack * NP >= 16;
 }
 
 // c (+)= the tile's product as gemm_tile's, each row multiplying only the cells its support names: per cell,
@@ -180,8 +185,8 @@ void tile_per_row(int64_t k, const typename P::A* a, int64_t lda, const typename
 template <class P, int MR, int NP, bool kTransA>
 inline void gemm_tile(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
                       bool add, RowSupport support) {
-  if constexpr (!kTransA)
-    if (support.mask && skips_per_row<P, MR, NP>(support.width))
+  if constexpr (!kTransA && tile_skips_per_row<MR>())
+    if (support.mask && cells_skip_per_row<P, NP>(support.width))
       return tile_per_row<P, MR, NP>(k, a, lda, b, n, c, add, support);
   constexpr int W = Simd::kLanes;
   Simd::Reg acc[MR][NP];

@@ -61,7 +61,7 @@ TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
   // are zero, except in cells that no row's mask names: NaN there, which only skipping them keeps out.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-1, 1);
-  // Widths of 16 and 32 take the AVX-512 tiles' skips per row and cell (tiled_gemm.h, kMinCellSteps).
+  // Widths of 16 and 32 take the AVX-512 tiles' skips per row and cell (tiled_gemm.h, cells_skip_per_row).
   for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {63, 1}, {64, 1}, {64, 3}, {64, 16}, {64, 32}})
     for (const int64_t n : {8, 16, 32, 48})
       for (const int64_t m : {1, 5, 7, 12, 13, 47, 49, 101})
