@@ -6,8 +6,9 @@
 // tiles of 8 rows x 32 or 16 rows x 16 columns read b in place (it stays in L2 across the blocks) and a by
 // broadcasts: DMCF's scale-0 layers (15k rows, k = 64 * 32, n = 32) ran 1.6-1.8x faster than with Eigen.
 // Where the caller says which kernel cells each row touches (RowSupport), the AVX-512 tiles multiply only
-// those per row (tile_per_row), the others the cells any of their rows touches. With AVX2 and FMA (16 registers of 8 floats), tiles of 6 rows x 16 or 12 rows x 8 columns and n a multiple
-// of 8. Other shapes and types use Eigen.
+// those per row (tile_per_row), the others the cells any of their rows touches. With AVX2 and FMA (16
+// registers of 8 floats), tiles of 6 rows x 16 or 12 rows x 8 columns and n a multiple of 8. Other shapes and
+// types use Eigen.
 #pragma once
 
 #include <Eigen/Core>
@@ -130,7 +131,8 @@ constexpr std::array<MaskedSteps<P, NP>, sizeof...(M)> masked_table(std::index_s
 
 // masked_steps for every subset of 8 rows, by its mask.
 template <class P, int NP>
-inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps = masked_table<P, NP>(std::make_index_sequence<256>{});
+inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps =
+    masked_table<P, NP>(std::make_index_sequence<256>{});
 
 // Whether a tile of MR rows skips products per row and cell (tile_per_row) rather than the cells none of its
 // rows touches: full AVX-512 tiles (a row of DMCF's scale-0 layers touches 39.5 of 64 cells, 8 rows 59.7
@@ -152,7 +154,7 @@ constexpr bool cells_skip_per_row(int width) {
 }
 
 // c (+)= the tile's product as gemm_tile's, each row multiplying only the cells its support names: per cell,
-// the rows that touch it in groups of 8 (masked_steps), the accumulators in memory between cells.
+// the rows that touch it, in groups of 8 (masked_steps); the accumulators in memory between cells.
 template <class P, int MR, int NP>
 void tile_per_row(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
                   bool add, RowSupport support) {
