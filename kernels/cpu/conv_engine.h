@@ -106,6 +106,16 @@ constexpr int64_t kSerialEdges = 4096;
 
 template <impl::Mapping M, typename T>
 void map_chunk(int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
+  if constexpr (M == impl::Mapping::BallToCubeVolumePreserving) {
+    bool planar = true;  // 2D data (DMCF's 2D models): z = 0 throughout
+#pragma omp simd reduction(&& : planar)
+    for (int i = 0; i < n; ++i) planar = planar && z[i] == T(0);
+    if (planar) {
+#pragma omp simd
+      for (int i = 0; i < n; ++i) impl::disk_to_square_volume_preserving(x[i], y[i], ex[i], ey[i]);
+      return;
+    }
+  }
 #pragma omp simd
   for (int i = 0; i < n; ++i) impl::map_to_unit_cube<M>(x[i], y[i], z[i], ex[i], ey[i], ez[i]);
 }

@@ -101,6 +101,21 @@ DMCF_HD void ball_to_cube_radial(T& x, T& y, T& z) {
   z *= s;
 }
 
+// The cylinder -> cube step of ball_to_cube_volume_preserving: (x, y) of the cylinder's disk to the square.
+template <typename T>
+DMCF_HD void disk_to_square(T& x, T& y) {
+  const T r2 = x * x + y * y;
+  const T r = std::sqrt(r2);
+  const bool x_major = std::fabs(y) <= std::fabs(x);
+  const T t = std::copysign(r, x_major ? x : y);
+  constexpr T kFourOverPi = T(1.27323954473516268615);
+  const T a = t * kFourOverPi * atan_unit(x_major ? y / x : x / y);
+  const bool axis = r2 < T(1e-12);
+  const T nx = x_major ? t : a, ny = x_major ? a : t;
+  x = axis ? T(0) : nx;
+  y = axis ? T(0) : ny;
+}
+
 // Unit ball -> cylinder -> cube, volume preserving (result in [-1, 1]^3).
 template <typename T>
 DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
@@ -116,17 +131,20 @@ DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
   x *= s;
   y *= s;
   z = origin ? T(0) : (cap ? std::copysign(n, z) : T(1.5) * z);
-  // cylinder -> cube
-  const T r2 = x * x + y * y;
-  const T r = std::sqrt(r2);
-  const bool x_major = std::fabs(y) <= std::fabs(x);
-  const T t = std::copysign(r, x_major ? x : y);
-  constexpr T kFourOverPi = T(1.27323954473516268615);
-  const T a = t * kFourOverPi * atan_unit(x_major ? y / x : x / y);
-  const bool axis = r2 < T(1e-12);
-  const T nx = x_major ? t : a, ny = x_major ? a : t;
-  x = axis ? T(0) : nx;
-  y = axis ? T(0) : ny;
+  disk_to_square(x, y);
+}
+
+// ball_to_cube_volume_preserving of a point with z = 0 (planar data): the ball -> cylinder step is then the
+// identity (s = |p| / |p| = 1 exactly, z stays 0), so only the cylinder -> cube step remains: the same values
+// (up to the compiler's fusing of x * x + y * y into one multiply-add or the other) at half the square roots
+// and divisions.
+template <typename T>
+DMCF_HD void disk_to_square_volume_preserving(T& x, T& y, T ex, T ey) {
+  x = T(2) * x / ex;
+  y = T(2) * y / ey;
+  disk_to_square(x, y);
+  x *= T(0.5);
+  y *= T(0.5);
 }
 
 // Relative position (x, y, z) = p (input minus output), in place -> u in [-0.5, 0.5]^3, for the filter
