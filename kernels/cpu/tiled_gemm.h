@@ -135,22 +135,23 @@ inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps =
     masked_table<P, NP>(std::make_index_sequence<256>{});
 
 // Whether a tile of MR rows skips products per row and cell (tile_per_row) rather than the cells none of its
-// rows touches: full AVX-512 tiles (a row of DMCF's scale-0 layers touches 39.5 of 64 cells, 8 rows 59.7
-// together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
+// rows touches: full AVX-512 float32 tiles (a row of DMCF's scale-0 layers touches 39.5 of 64 cells, 8 rows
+// 59.7 together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
 // costs about as much as that many multiply-adds: 15k points, 4 -> 32 at 8 ran 1.08x slower, 11 -> 16 at 11
-// 1.2x; 8 -> 32 at 16 0.95x, 32 -> 32 at 64 0.73x).
-template <int MR>
+// 1.2x; 8 -> 32 at 16 0.95x, 32 -> 32 at 64 0.73x). bfloat16 products gained nothing (32 -> 32) or lost
+// (3,969 -> 15k, 16 -> 32: 1.05x slower): their steps hold two values of k.
+template <class P, int MR>
 constexpr bool tile_skips_per_row() {
 #if defined(__AVX512F__)
-  return MR == 8 || MR == 16;
+  return P::kPack == 1 && (MR == 8 || MR == 16);
 #else
   return false;
 #endif
 }
 
-template <class P, int NP>
+template <int NP>
 constexpr bool cells_skip_per_row(int width) {
-  return width % P::kPack == 0 && width / P::kPack * NP >= 16;
+  return width * NP >= 16;
 }
 
 // c (+)= the tile's product as gemm_tile's, each row multiplying only the cells its support names: per cell,
@@ -187,8 +188,8 @@ void tile_per_row(int64_t k, const typename P::A* a, int64_t lda, const typename
 template <class P, int MR, int NP, bool kTransA>
 inline void gemm_tile(int64_t k, const typename P::A* a, int64_t lda, const typename P::A* b, int64_t n, float* c,
                       bool add, RowSupport support) {
-  if constexpr (!kTransA && tile_skips_per_row<MR>())
-    if (support.mask && cells_skip_per_row<P, NP>(support.width))
+  if constexpr (!kTransA && tile_skips_per_row<P, MR>())
+    if (support.mask && cells_skip_per_row<NP>(support.width))
       return tile_per_row<P, MR, NP>(k, a, lda, b, n, c, add, support);
   constexpr int W = Simd::kLanes;
   Simd::Reg acc[MR][NP];
