@@ -129,14 +129,15 @@ constexpr std::array<MaskedSteps<P, NP>, sizeof...(M)> masked_table(std::index_s
   return {&masked_steps<P, NP, unsigned(M)>...};
 }
 
-// masked_steps for every subset of 8 rows, by its mask.
+// masked_steps for every subset of 8 rows, by its mask (0 is never called): 256 instantiations per panel
+// width in each translation unit that multiplies floats.
 template <class P, int NP>
 inline constexpr std::array<MaskedSteps<P, NP>, 256> kMaskedSteps =
     masked_table<P, NP>(std::make_index_sequence<256>{});
 
 // Whether a tile of MR rows skips products per row and cell (tile_per_row) rather than the cells none of its
-// rows touches: full AVX-512 float32 tiles (a row of DMCF's scale-0 layers touches 39.5 of 64 cells, 8 rows
-// 59.7 together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
+// rows touches: AVX-512 float32 tiles of 8 or 16 rows (a row of DMCF's scale-0 layers touches 39.5 of 64 cells,
+// 8 rows 59.7 together) whose cells take at least 16 steps times registers of b (a call per cell and group of rows
 // costs about as much as that many multiply-adds: 15k points, 4 -> 32 at 8 ran 1.08x slower, 11 -> 16 at 11
 // 1.2x; 8 -> 32 at 16 0.95x, 32 -> 32 at 64 0.73x). bfloat16 products gained nothing (32 -> 32) or lost
 // (3,969 -> 15k, 16 -> 32: 1.05x slower): their steps hold two values of k.

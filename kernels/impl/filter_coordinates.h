@@ -136,8 +136,7 @@ DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
 
 // ball_to_cube_volume_preserving of a point with z = 0 (planar data): the ball -> cylinder step is then the
 // identity (s = |p| / |p| = 1 exactly, z stays 0), so only the cylinder -> cube step remains: the same values
-// (up to the compiler's fusing of x * x + y * y into one multiply-add or the other) at half the square roots
-// and divisions.
+// at half the square roots and divisions.
 template <typename T>
 DMCF_HD void disk_to_square_volume_preserving(T& x, T& y, T ex, T ey) {
   x = T(2) * x / ex;

@@ -8,7 +8,6 @@
 #include <torch/torch.h>
 
 #include <algorithm>
-#include <cmath>
 #include <initializer_list>
 #include <vector>
 
@@ -56,13 +55,14 @@ void add_linear_product(at::Tensor& out, const at::Tensor& x, const at::Tensor& 
 at::Tensor finish_layer(at::Tensor& out, const at::Tensor& bias, const at::Tensor& residual) {
   const bool raw = !records_graph({&out, &bias, &residual}) && raw_loop_fits(out) && out.dim() == 2 &&
                    raw_like(bias, out) && raw_like(residual, out) &&
-                   (!bias.defined() || bias.numel() == out.size(1)) &&
+                   (!bias.defined() || (bias.dim() == 1 && bias.numel() == out.size(1))) &&
                    (!residual.defined() || residual.sizes() == out.sizes());
   if (!raw) {
     if (bias.defined()) out.add_(bias);
     if (residual.defined()) out.add_(residual);
     return at::relu(out);
   }
+  out.unsafeGetTensorImpl()->bump_version();  // as ATen's in-place adds: a graph that saved out sees the change
   at::Tensor activated = at::empty_like(out);
   const int64_t cols = out.size(1);
   AT_DISPATCH_FLOATING_TYPES(out.scalar_type(), "finish_layer", [&] {
@@ -80,7 +80,7 @@ at::Tensor finish_layer(at::Tensor& out, const at::Tensor& bias, const at::Tenso
           if (b) v = v + b[c];
           if (ri) v = v + ri[c];
           oi[c] = v;
-          ai[c] = v > 0 || std::isnan(v) ? v : scalar_t(0);  // at::relu keeps NaN
+          ai[c] = v < scalar_t(0) ? scalar_t(0) : v;  // as at::relu (max(v, 0)): NaN and -0 stay
         }
       }
     });

@@ -180,7 +180,8 @@ TEST_CASE("finish_layer: one pass equals ATen's bias, residual and relu; with gr
       for (const bool with_residual : {false, true}) {
         const auto opts = at::TensorOptions().dtype(dtype);
         at::Tensor base = at::randn({5000, 24}, opts);
-        base.index_put_({0, 3}, NAN);  // relu keeps NaN
+        base.index_put_({0, 3}, NAN);   // relu keeps NaN
+        base.index_put_({1, 5}, -0.0);  // and -0 (at::equal does not tell -0 from 0: checked below)
         const at::Tensor bias = with_bias ? at::randn({24}, opts) : at::Tensor();
         const at::Tensor residual = with_residual ? at::randn({5000, 24}, opts) : at::Tensor();
         at::Tensor want_out = base.clone();
@@ -193,6 +194,10 @@ TEST_CASE("finish_layer: one pass equals ATen's bias, residual and relu; with gr
         CHECK(at::equal(out.nan_to_num(7), want_out.nan_to_num(7)));
         CHECK(at::equal(got.nan_to_num(7), want.nan_to_num(7)));
         CHECK(std::isnan(got[0][3].item<double>()));
+        if (!with_bias && !with_residual) {
+          CHECK(std::signbit(want[1][5].item<double>()));
+          CHECK(std::signbit(got[1][5].item<double>()));
+        }
       }
   // A bias that requires grad: the sums and relu are recorded, as ATen's.
   const at::Tensor bias = at::randn({8}).requires_grad_(true);

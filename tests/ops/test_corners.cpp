@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "impl/filter_coordinates.h"
@@ -115,21 +116,21 @@ TEST_CASE("cconv with given corners refuses malformed ones, conv_corners malform
 }
 
 TEST_CASE("volume-preserving mapping of planar points: the 2D path gives the 3D mapping's values", "[ops]") {
-  // The CPU corners take disk_to_square_volume_preserving for chunks of edges with z = 0; it must agree with
-  // map_to_unit_cube's ball -> cylinder -> cube (up to how the compiler fuses x * x + y * y), on the axes, at
-  // the origin, on the diagonals and beyond the unit ball too.
+  // The CPU corners take disk_to_square_volume_preserving for chunks of edges with z = 0; it must give
+  // map_to_unit_cube's ball -> cylinder -> cube values exactly (its scale is |p| / |p| = 1 there, and both end
+  // in the same disk_to_square), signs of zero included, on the axes, at the origin, on the diagonals and
+  // beyond the unit ball.
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-0.7f, 0.7f);
   std::vector<std::pair<float, float>> pts = {{0, 0}, {0.3f, 0}, {0, -0.3f}, {0.2f, 0.2f}, {-0.25f, 0.25f},
                                               {1e-7f, 0}, {0.5f, -0.5f}};
   for (int i = 0; i < 20000; ++i) pts.emplace_back(u(rng), u(rng));
-  double worst = 0;
+  int differ = 0;
   for (const auto& [px, py] : pts) {
     float x = px, y = py, z = 0, x2 = px, y2 = py;
     dmcf::impl::map_to_unit_cube<dmcf::impl::Mapping::BallToCubeVolumePreserving>(x, y, z, 1.4f, 1.4f, 1.4f);
     dmcf::impl::disk_to_square_volume_preserving(x2, y2, 1.4f, 1.4f);
-    CHECK(z == 0);
-    worst = std::max({worst, std::abs(double(x) - x2), std::abs(double(y) - y2)});
+    differ += z != 0 || std::memcmp(&x, &x2, sizeof x) != 0 || std::memcmp(&y, &y2, sizeof y) != 0;
   }
-  CHECK(worst < 1e-6);
+  CHECK(differ == 0);
 }

@@ -61,11 +61,13 @@ TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
   // are zero, except in cells that no row's mask names: NaN there, which only skipping them keeps out.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-1, 1);
-  // Widths of 16 and 32 take the AVX-512 tiles' skips per row and cell (tiled_gemm.h, cells_skip_per_row).
+  // Widths of 16 and 32 take the AVX-512 tiles' skips per row and cell (tiled_gemm.h, cells_skip_per_row);
+  // m = 24 leaves an 8-row tile of a 16-row panel.
   for (const auto& [cells, width] : {std::pair<int, int>{8, 5}, {63, 1}, {64, 1}, {64, 3}, {64, 16}, {64, 32}})
     for (const int64_t n : {8, 16, 32, 48})
-      for (const int64_t m : {1, 5, 7, 12, 13, 47, 49, 101})
+      for (const int64_t m : {1, 5, 7, 12, 13, 24, 47, 49, 101})
         for (const int density : {0, 1, 2}) {
+          const bool add = density == 1;
           const int64_t k = int64_t(cells) * width;
           const uint64_t all = all_cells(cells);
           const uint64_t banned = rng() & rng() & all & ~(uint64_t(1) << 63);
@@ -80,26 +82,60 @@ TEST_CASE("gemm tiles skip the cells outside the rows' support", "[ops]") {
           const float outside = dmcf::cpu::tiled_gemm<float>(n) ? NAN : 0.f;  // Eigen multiplies all of k
           std::vector<float> a(m * k), b(k * n), c(m * n);
           for (float& x : b) x = u(rng);
+          for (float& x : c) x = u(rng);
+          const std::vector<float> c0 = c;
           for (int64_t i = 0; i < m; ++i)
             for (int64_t p = 0; p < k; ++p) {
               const int cell = int(p / width);
               a[i * k + p] = mask[i] >> cell & 1 ? u(rng) : banned >> cell & 1 ? outside : 0.f;
             }
-          dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), false, false, {mask.data(), width});
+          dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), add, false, {mask.data(), width});
           double worst = 0;
           for (int64_t i = 0; i < m; ++i)
             for (int64_t j = 0; j < n; ++j) {
-              double want = 0;
+              double want = add ? c0[i * n + j] : 0.0;
               for (int64_t p = 0; p < k; ++p)
                 if (mask[i] >> (p / width) & 1) want += double(a[i * k + p]) * b[p * n + j];
               const double err = std::abs(want - c[i * n + j]);
               worst = std::isfinite(err) ? std::max(worst, err) : INFINITY;
             }
           INFO("cells " << cells << " width " << width << " m " << m << " n " << n << " density " << density
-                        << " tiled " << dmcf::cpu::tiled_gemm<float>(n));
+                        << " add " << add << " tiled " << dmcf::cpu::tiled_gemm<float>(n));
           CHECK(worst < 1e-4);
         }
 }
+
+#if defined(__AVX512F__)
+TEST_CASE("AVX-512 tiles skip each row's untouched cells where the cells are wide", "[ops]") {
+  // Full tiles only (m a multiple of the 48-row strips of every panel) and widths the per-row skips take: a
+  // row's values outside its own mask are NaN, which only skipping them per row keeps out of the products.
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (const int width : {16, 32})
+    for (const int64_t n : {16, 32, 48})
+      for (const int64_t m : {48, 96}) {
+        const int64_t k = 64 * int64_t(width);
+        std::vector<uint64_t> mask(m);
+        for (uint64_t& r : mask) r = rng() | rng();  // ~75% of the cells, as DMCF's rows touch 62%
+        std::vector<float> a(m * k), b(k * n), c(m * n);
+        for (float& x : b) x = u(rng);
+        for (int64_t i = 0; i < m; ++i)
+          for (int64_t p = 0; p < k; ++p) a[i * k + p] = mask[i] >> (p / width) & 1 ? u(rng) : NAN;
+        dmcf::cpu::gemm<float>(m, n, k, a.data(), k, b.data(), c.data(), false, false, {mask.data(), width});
+        double worst = 0;
+        for (int64_t i = 0; i < m; ++i)
+          for (int64_t j = 0; j < n; ++j) {
+            double want = 0;
+            for (int64_t p = 0; p < k; ++p)
+              if (mask[i] >> (p / width) & 1) want += double(a[i * k + p]) * b[p * n + j];
+            const double err = std::abs(want - c[i * n + j]);
+            worst = std::isfinite(err) ? std::max(worst, err) : INFINITY;
+          }
+        INFO("width " << width << " m " << m << " n " << n);
+        CHECK(worst < 1e-3);
+      }
+}
+#endif
 
 #if defined(DMCF_BF16_GEMM)
 namespace {
