@@ -112,7 +112,7 @@ void map_chunk(int n, T* x, T* y, T* z, const T* ex, const T* ey, const T* ez) {
     for (int i = 0; i < n; ++i) planar = planar && z[i] == T(0);
     if (planar) {
 #pragma omp simd
-      for (int i = 0; i < n; ++i) impl::disk_to_square_volume_preserving(x[i], y[i], ex[i], ey[i]);
+      for (int i = 0; i < n; ++i) impl::map_to_unit_cube<M, true>(x[i], y[i], z[i], ex[i], ey[i], ez[i]);
       return;
     }
   }

@@ -134,38 +134,31 @@ DMCF_HD void ball_to_cube_volume_preserving(T& x, T& y, T& z) {
   disk_to_square(x, y);
 }
 
-// ball_to_cube_volume_preserving of a point with z = 0 (planar data): the ball -> cylinder step is then the
-// identity (s = |p| / |p| = 1 exactly, z stays 0), so only the cylinder -> cube step remains: the same values
-// at half the square roots and divisions.
-template <typename T>
-DMCF_HD void disk_to_square_volume_preserving(T& x, T& y, T ex, T ey) {
-  x = T(2) * x / ex;
-  y = T(2) * y / ey;
-  disk_to_square(x, y);
-  x *= T(0.5);
-  y *= T(0.5);
-}
-
 // Relative position (x, y, z) = p (input minus output), in place -> u in [-0.5, 0.5]^3, for the filter
-// extent (ex, ey, ez). The mapping is a template argument so that loops over edges can vectorise.
-template <Mapping M, typename T>
+// extent (ex, ey, ez). The mapping is a template argument so that loops over edges can vectorise. kPlanar:
+// the caller's z is 0 (planar data) and stays 0; the volume-preserving mapping's ball -> cylinder step is
+// then the identity (s = |p| / |p| = 1 exactly), so only its cylinder -> cube step runs: the same values at
+// half the square roots and divisions.
+template <Mapping M, bool kPlanar = false, typename T>
 DMCF_HD void map_to_unit_cube(T& x, T& y, T& z, T ex, T ey, T ez) {
   if (M == Mapping::Identity) {
     x /= ex;
     y /= ey;
-    z /= ez;
+    if (!kPlanar) z /= ez;
     return;
   }
   x = T(2) * x / ex;
   y = T(2) * y / ey;
-  z = T(2) * z / ez;
+  if (!kPlanar) z = T(2) * z / ez;
   if (M == Mapping::BallToCubeRadial)
     ball_to_cube_radial(x, y, z);
+  else if (kPlanar)
+    disk_to_square(x, y);
   else
     ball_to_cube_volume_preserving(x, y, z);
   x *= T(0.5);
   y *= T(0.5);
-  z *= T(0.5);
+  if (!kPlanar) z *= T(0.5);
 }
 
 // Up to two (index, weight) pairs along one axis of the grid.

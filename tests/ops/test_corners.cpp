@@ -116,8 +116,8 @@ TEST_CASE("cconv with given corners refuses malformed ones, conv_corners malform
 }
 
 TEST_CASE("volume-preserving mapping of planar points: the 2D path gives the 3D mapping's values", "[ops]") {
-  // The CPU corners take disk_to_square_volume_preserving for chunks of edges with z = 0; it must give
-  // map_to_unit_cube's ball -> cylinder -> cube values exactly (its scale is |p| / |p| = 1 there, and both end
+  // The CPU corners take map_to_unit_cube's planar form for chunks of edges with z = 0; it must give the
+  // ball -> cylinder -> cube values exactly (its scale is |p| / |p| = 1 there, and both end
   // in the same disk_to_square), signs of zero included, on the axes, at the origin, on the diagonals and
   // beyond the unit ball.
   std::mt19937 rng(3);
@@ -127,10 +127,11 @@ TEST_CASE("volume-preserving mapping of planar points: the 2D path gives the 3D 
   for (int i = 0; i < 20000; ++i) pts.emplace_back(u(rng), u(rng));
   int differ = 0;
   for (const auto& [px, py] : pts) {
-    float x = px, y = py, z = 0, x2 = px, y2 = py;
+    float x = px, y = py, z = 0, x2 = px, y2 = py, z2 = 0;
     dmcf::impl::map_to_unit_cube<dmcf::impl::Mapping::BallToCubeVolumePreserving>(x, y, z, 1.4f, 1.4f, 1.4f);
-    dmcf::impl::disk_to_square_volume_preserving(x2, y2, 1.4f, 1.4f);
-    differ += z != 0 || std::memcmp(&x, &x2, sizeof x) != 0 || std::memcmp(&y, &y2, sizeof y) != 0;
+    dmcf::impl::map_to_unit_cube<dmcf::impl::Mapping::BallToCubeVolumePreserving, true>(x2, y2, z2, 1.4f, 1.4f,
+                                                                                         1.4f);
+    differ += z != 0 || z2 != 0 || std::memcmp(&x, &x2, sizeof x) != 0 || std::memcmp(&y, &y2, sizeof y) != 0;
   }
   CHECK(differ == 0);
 }
