@@ -15,6 +15,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 namespace dmcf::cpu {
 
 enum class SearchMethod { Auto, Grid, KDTree };
@@ -52,18 +56,18 @@ class UniformGrid {
     }
     std::vector<int64_t> fill(start_.begin(), start_.end() - 1);
     ids_.resize(n);
-    sorted_.resize(3 * n);
+    for (auto& axis : sorted_) axis.resize(n);
     for (int64_t i = 0; i < n; ++i) {
       const int64_t s = fill[cell_of[i]]++;
       ids_[s] = i;
-      std::copy(points + 3 * i, points + 3 * i + 3, sorted_.data() + 3 * s);
+      for (int a = 0; a < 3; ++a) sorted_[a][s] = points[3 * i + a];
     }
     return true;
   }
 
   // Calls f(first, count) for every row of cells (along x) overlapping the box q +- r: its cells are
   // [first, first + count), their points [cell_start(first), cell_start(first + count)) in the grid's order
-  // (ids(), coordinates()), ids ascending within each cell.
+  // (ids(), coordinates(axis)), ids ascending within each cell.
   template <typename F>
   void for_each_candidate_row(const T q[3], T r, F&& f) const {
     int64_t lo[3], hi[3];
@@ -92,7 +96,7 @@ class UniformGrid {
   }
   int64_t cell_start(int64_t cell) const { return start_[cell]; }
   const int64_t* ids() const { return ids_.data(); }
-  const T* coordinates() const { return sorted_.data(); }
+  const T* coordinates(int axis) const { return sorted_[axis].data(); }  // one array per axis, in the grid's order
 
  private:
   int64_t cell_index(const T* p) const {
@@ -107,7 +111,7 @@ class UniformGrid {
   int64_t dims_[3] = {1, 1, 1};
   int64_t occupied_ = 0;  // cells holding points
   std::vector<int64_t> start_, ids_;
-  std::vector<T> sorted_;
+  std::vector<T> sorted_[3];
 };
 
 namespace detail {
@@ -124,10 +128,89 @@ struct PointCloud {
   }
 };
 
+// |d|^2 in one order of operations for every path (the grid's vectors, the KD-tree's candidates): with FMA
+// the compiler would otherwise contract the scalar sum in an order of its choosing.
+template <typename T>
+inline T squared_norm(T dx, T dy, T dz) {
+#if defined(__FMA__)
+  return std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+#else
+  return dx * dx + dy * dy + dz * dz;
+#endif
+}
+
 template <typename T>
 inline T squared_distance(const T* a, const T* b) {
-  const T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-  return dx * dx + dy * dy + dz * dz;
+  return squared_norm(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+}
+
+#if defined(__AVX512F__)
+// One register of float or double lanes and the operations the candidate test needs.
+template <typename T>
+struct Lanes;
+template <>
+struct Lanes<float> {
+  using Reg = __m512;
+  using Mask = __mmask16;
+  static constexpr int kCount = 16;
+  static Reg set1(float x) { return _mm512_set1_ps(x); }
+  static Reg load(Mask m, const float* p) { return _mm512_maskz_loadu_ps(m, p); }
+  static Reg sub(Reg a, Reg b) { return _mm512_sub_ps(a, b); }
+  static Reg mul(Reg a, Reg b) { return _mm512_mul_ps(a, b); }
+  static Reg fmadd(Reg a, Reg b, Reg c) { return _mm512_fmadd_ps(a, b, c); }
+  static Mask le(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_ps_mask(m, a, b, _CMP_LE_OQ); }
+  static Mask eq(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_ps_mask(m, a, b, _CMP_EQ_OQ); }
+  static void store(float* p, Reg v) { _mm512_storeu_ps(p, v); }
+};
+template <>
+struct Lanes<double> {
+  using Reg = __m512d;
+  using Mask = __mmask8;
+  static constexpr int kCount = 8;
+  static Reg set1(double x) { return _mm512_set1_pd(x); }
+  static Reg load(Mask m, const double* p) { return _mm512_maskz_loadu_pd(m, p); }
+  static Reg sub(Reg a, Reg b) { return _mm512_sub_pd(a, b); }
+  static Reg mul(Reg a, Reg b) { return _mm512_mul_pd(a, b); }
+  static Reg fmadd(Reg a, Reg b, Reg c) { return _mm512_fmadd_pd(a, b, c); }
+  static Mask le(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_pd_mask(m, a, b, _CMP_LE_OQ); }
+  static Mask eq(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_pd_mask(m, a, b, _CMP_EQ_OQ); }
+  static void store(double* p, Reg v) { _mm512_storeu_pd(p, v); }
+};
+#endif
+
+// Calls hit(i, d2) in ascending i for the candidates i in [s, e) (coordinates xyz[axis][i]) within r2 of q;
+// skip_equal: not for those at q's exact coordinates. With AVX-512 a register of candidates at a time,
+// then a loop over the hits' bits: the branch per candidate, taken for about a third of them (a disk in
+// 3 x 3 cells), had missed often enough to bound the search.
+template <typename T, typename Hit>
+void for_each_within(const T* const xyz[3], int64_t s, int64_t e, const T q[3], T r2, bool skip_equal, Hit&& hit) {
+#if defined(__AVX512F__)
+  using L = Lanes<T>;
+  const typename L::Reg qx = L::set1(q[0]), qy = L::set1(q[1]), qz = L::set1(q[2]), r = L::set1(r2);
+  for (; s < e; s += L::kCount) {
+    const typename L::Mask live =
+        e - s >= L::kCount ? typename L::Mask(~0u) : typename L::Mask((1u << (e - s)) - 1);
+    const typename L::Reg x = L::load(live, xyz[0] + s), y = L::load(live, xyz[1] + s), z = L::load(live, xyz[2] + s);
+    const typename L::Reg dx = L::sub(x, qx), dy = L::sub(y, qy), dz = L::sub(z, qz);
+    const typename L::Reg d2 = L::fmadd(dz, dz, L::fmadd(dy, dy, L::mul(dx, dx)));  // squared_norm's order
+    unsigned within = L::le(live, d2, r);
+    if (skip_equal) within &= ~unsigned(L::eq(L::eq(L::eq(within, x, qx), y, qy), z, qz));
+    if (within == 0) continue;
+    alignas(64) T d[L::kCount];
+    L::store(d, d2);
+    for (; within != 0; within &= within - 1) {
+      const int i = __builtin_ctz(within);
+      hit(s + i, d[i]);
+    }
+  }
+#else
+  for (; s < e; ++s) {
+    const T x = xyz[0][s], y = xyz[1][s], z = xyz[2][s];
+    const T d2 = squared_norm(x - q[0], y - q[1], z - q[2]);
+    if (d2 > r2 || (skip_equal && x == q[0] && y == q[1] && z == q[2])) continue;
+    hit(s, d2);
+  }
+#endif
 }
 
 // Sorts hits [0, ends.back()) that are ascending runs ending at ends[0], ends[1], ... by merging neighbouring
@@ -213,8 +296,10 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
           out.emplace_back(static_cast<int32_t>(j), d2);
         };
         // The candidates [s, e) of the grid's order.
+        const T* const sorted[3] = {grid.coordinates(0), grid.coordinates(1), grid.coordinates(2)};
         auto consider_range = [&](int64_t s, int64_t e) {
-          for (; s < e; ++s) consider(grid.ids()[s], grid.coordinates() + 3 * s);
+          detail::for_each_within(sorted, s, e, x, r2, ignore_query_point,
+                                  [&](int64_t i, T d2) { out.emplace_back(static_cast<int32_t>(grid.ids()[i]), d2); });
         };
         if (use_grid) {
           // Each cell's hits ascend: with many candidates per query those runs are merged below (sorting rows
