@@ -55,8 +55,9 @@ def main():
     calls = {}  # name -> callable, in insertion order
     for s, stride in zip((1, 2, 3), (2, 4, 8)):
         calls[f"query_points stride {stride}"] = lambda stride=stride: d.query_points(p0, voxel, stride)
-    for a, b, cin, cout in [(0, 0, 32, 32), (0, 0, 24, 16), (0, 0, 11, 16), (0, 1, 32, 16), (0, 3, 32, 4),
-                            (0, 3, 16, 4), (1, 0, 8, 32), (3, 0, 4, 32), (1, 1, 16, 16)]:
+    for a, b, cin, cout in [(0, 0, 32, 32), (0, 0, 24, 16), (0, 0, 11, 16), (0, 1, 32, 16), (0, 2, 32, 8),
+                            (0, 3, 32, 4), (0, 3, 16, 4), (1, 0, 8, 32), (3, 0, 4, 32), (1, 1, 16, 16),
+                            (1, 2, 16, 8)]:
         r = radii[max(a, b)]
         index, splits, d2 = d.radius_search(pts[a], pts[b], r, False, True)
         importance = torch.clamp((1 - d2 / (r * r)) ** 3, 0, 1)

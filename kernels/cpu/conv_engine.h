@@ -621,17 +621,37 @@ void round_row([[maybe_unused]] const T* row, [[maybe_unused]] int64_t k, [[mayb
 #endif
 }
 
+// The filters [k, cout] widened with zero columns to the register tiles' narrowest width when cout is
+// narrower (DMCF's coarse scales: 8 and 4 outputs, which Eigen multiplied, repacking the filters for every
+// block); otherwise none. The tiles then multiply zeros too, and still ran faster: see dense_product.
+template <typename T>
+std::vector<T> widened_filters(const T* filters, int64_t k, int cout) {
+  constexpr int width = tiled_gemm_width<T>();
+  std::vector<T> wide;
+  if (width == 0 || cout >= width || cout % 4 != 0) return wide;
+  wide.assign(k * width, T(0));
+  for (int64_t p = 0; p < k; ++p) std::copy(filters + p * cout, filters + (p + 1) * cout, wide.data() + p * width);
+  return wide;
+}
+
 // out (+)= the dense block [count, k] times the filters [k, cout]; with packed (the filters from
-// pack_bf16_columns) in bfloat16 products of the block's rounded rows.
+// pack_bf16_columns) in bfloat16 products of the block's rounded rows; with wide (widened_filters) into
+// scratch rows of the tiles' width, then their first cout columns.
 template <typename T>
 void dense_product(const Block<T>& b, int64_t k, int C, const T* filters, [[maybe_unused]] const uint32_t* packed,
-                   int cout, T* out, bool add) {
+                   const std::vector<T>& wide, int cout, T* out, bool add) {
 #if defined(DMCF_BF16_GEMM)
   if constexpr (std::is_same_v<T, float>) {
     if (packed) return gemm_bf16(b.count, cout, k, b.words.data(), bf16_words(k), packed, out, add, b.support(C));
   }
 #endif
-  gemm<T>(b.count, cout, k, b.a.data(), k, filters, out, add, false, b.support(C));
+  if (wide.empty()) return gemm<T>(b.count, cout, k, b.a.data(), k, filters, out, add, false, b.support(C));
+  constexpr int width = tiled_gemm_width<T>();
+  thread_local std::vector<T> rows;
+  rows.resize(b.count * width);
+  gemm<T>(b.count, width, k, b.a.data(), k, wide.data(), rows.data(), false, false, b.support(C));
+  for (int64_t r = 0; r < b.count; ++r)
+    for (int c = 0; c < cout; ++c) out[r * cout + c] = (add ? out[r * cout + c] : T(0)) + rows[r * width + c];
 }
 
 template <int kC, typename T, typename Index>
@@ -965,6 +985,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const int64_t bs = detail::block_rows<T>(dense, cells, C, list.rows);
   const int64_t blocks = (list.rows + bs - 1) / bs;
   const std::vector<uint32_t> packed = detail::bf16_filters(bf16 && dense, filters, int64_t(cells) * C, cout);
+  const std::vector<T> wide = dense ? detail::widened_filters(filters, int64_t(cells) * C, cout) : std::vector<T>();
   std::atomic<bool> out_of_range{false};
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
@@ -980,8 +1001,8 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
       detail::build_block(list, corners, f, cells, dense, first, count, b, !packed.empty());
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
-        detail::dense_product(b, int64_t(cells) * C, C, filters, packed.empty() ? nullptr : packed.data(), cout,
-                              out + first * cout, write == Write::Add);
+        detail::dense_product(b, int64_t(cells) * C, C, filters, packed.empty() ? nullptr : packed.data(), wide,
+                              cout, out + first * cout, write == Write::Add);
         continue;
       }
       if (write == Write::Set) o.setZero();

@@ -287,6 +287,16 @@ constexpr bool tiled_gemm(int64_t n) {
 #endif
 }
 
+// The narrowest n (and the step between the n) that gemm() runs on the register tiles; 0: none.
+template <typename T>
+constexpr int tiled_gemm_width() {
+#if defined(DMCF_TILED_GEMM)
+  return std::is_same_v<T, float> ? detail::Simd::kLanes : 0;
+#else
+  return 0;
+#endif
+}
+
 // A multiply-add of gemm() on n columns against one of Eigen's, for the engine's cost model (im2col_cost).
 // The AVX-512 tiles ran DMCF's products 1.6-1.8x faster than Eigen; the AVX2 tiles 1.5x, but priced so they
 // moved 289 -> 15k points, 4 -> 32 from transform-first to the im2col, 1.8x slower on an AVX2 machine
