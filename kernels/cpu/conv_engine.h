@@ -398,6 +398,24 @@ void require_in_range(const EdgeList<Index>& list, const EdgeCorners<T>& corners
 template <typename T>
 using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// The sources and kernel cells the im2col fill may read, checked as it reads each edge (apply's
+// check_values). A separate pass over each block's edges just before its fill had cost DMCF's 15k step
+// 68.2-69.8 ms against 66.0-67.1 unchecked; checked in the fill, 67.2-68.3 (5 alternating rounds; a pass per
+// row was no faster than per block). As unsigned values, so that negative ones fail too.
+struct ValueRange {
+  uint64_t sources;
+  uint32_t cells;
+  template <typename Index>
+  bool has_source(Index j) const { return static_cast<uint64_t>(static_cast<int64_t>(j)) < sources; }
+  bool has_cell(int32_t c) const { return static_cast<uint32_t>(c) < cells; }
+  template <int n>
+  bool has_cells(const int32_t* c) const {
+    bool in = true;
+    for (int k = 0; k < n; ++k) in &= has_cell(c[k]);
+    return in;
+  }
+};
+
 // d[0, n) += w * x, n = kC when kC > 0 (a compile-time width), else C.
 template <int kC, typename T>
 inline void add_scaled(int C, T w, const T* x, T* d) {
@@ -410,10 +428,11 @@ inline void add_scaled(int C, T w, const T* x, T* d) {
 // the source's, the row's own, or with pairs their sum), read once per edge for all its corners. kC > 0
 // fixes C at compile time (the widths DMCF uses, build_block): the feature then stays in registers and each
 // corner is one vector multiply-add; against a runtime-length loop per corner, DMCF's fine-to-coarse
-// convolutions (mostly fill) ran 1.4-1.5x faster.
+// convolutions (mostly fill) ran 1.4-1.5x faster. With range, false at the first edge whose source or
+// cells are outside it (before reading through them).
 template <int kC, typename T, typename Index, typename Add>
-inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                            int64_t r, Add&& add) {
+inline bool for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                            int64_t r, Add&& add, const ValueRange* range = nullptr) {
   const int C = kC > 0 ? kC : f.channels, per = corners.per_edge;
   const T* own = f.row ? f.row + r * C : nullptr;
   const bool pairs = f.mode == FeatureMode::Sum;
@@ -427,18 +446,24 @@ inline void for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& c
     }
   }
   for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+    const int64_t id = list.id(e) * per;
+    if (range) {
+      if (!range->has_source(list.src[e])) return false;
+      for (int k = 0; k < per; ++k)
+        if (!range->has_cell(corners.cell[id + k])) return false;
+    }
     const T* x = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
     if (kC > 0 || pairs) {
 #pragma omp simd
       for (int c = 0; c < C; ++c) copy[c] = pairs ? x[c] + own[c] : x[c];
       x = copy;
     }
-    const int64_t id = list.id(e) * per;
     for (int k = 0; k < per; ++k) {
       const T w = corners.weight[id + k];
       if (w != T(0)) add(corners.cell[id + k], w, x);
     }
   }
+  return true;
 }
 
 // The target's vector registers: their width in bytes and their number. GCC's vector extension lowers a
@@ -485,10 +510,11 @@ constexpr int run_vectors() {
 // bench lattice's 15k points (2 threads), 15k -> 289, 32 -> 4 (3.5 edges per run): 1.42-1.46 -> 0.68-0.71 ms;
 // 15k -> 1089, 32 -> 8 (1.8 per run): 1.65-1.73 -> 1.04-1.11 ms; 15k -> 3969, 32 -> 16 (1.03 per run):
 // 2.60-2.88 -> 2.29-2.61 ms; scale 0 and coarse-to-fine unchanged within the noise. Zero weights add zeros.
-// Channels [c0, c0 + kVecs vectors) in one pass.
-template <int kC, int kPer, int kVecs, typename T, typename Index, typename Dest>
-void add_runs_of_channels(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                          int64_t r, int c0, Dest& dest) {
+// Channels [c0, c0 + kVecs vectors) in one pass; kChecked: false at the first edge outside bounds, as
+// for_each_corner with a range.
+template <int kC, int kPer, int kVecs, bool kChecked, typename T, typename Index, typename Dest>
+bool add_runs_of_channels(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                          int64_t r, int c0, Dest& dest, const ValueRange bounds) {
   using V = Vectors<T, kC>;
   using Vec = typename V::Vec;
   constexpr int kLanes = V::kLanes;
@@ -501,9 +527,11 @@ void add_runs_of_channels(const EdgeList<Index>& list, const EdgeCorners<T>& cor
   while (e < end) {
     int32_t run[kPer];
     std::copy_n(corners.cell + list.id(e) * kPer, kPer, run);
+    if (kChecked && !bounds.has_cells<kPer>(run)) return false;  // the run's later edges have the same cells
     Vec acc[kPer][kVecs] = {};
     bool same;
     do {
+      if (kChecked && !bounds.has_source(list.src[e])) return false;
       const T* w = corners.weight + list.id(e) * kPer;
       Vec x[kVecs];
       for (int v = 0; v < kVecs; ++v) {
@@ -520,13 +548,17 @@ void add_runs_of_channels(const EdgeList<Index>& list, const EdgeCorners<T>& cor
       for (int v = 0; v < kVecs; ++v) V::store(d + v * kLanes, load(d + v * kLanes) + acc[k][v]);
     }
   }
+  return true;
 }
 
 template <int kC, int kPer, typename T, typename Index, typename Dest>
-void add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
-                         int64_t r, Dest&& dest) {
+bool add_corners_in_runs(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                         int64_t r, Dest&& dest, const ValueRange* range) {
   constexpr int kVecs = run_vectors<T, kC, kPer>(), kStep = kVecs * Vectors<T, kC>::kLanes;
-  for (int c0 = 0; c0 < kC; c0 += kStep) add_runs_of_channels<kC, kPer, kVecs>(list, corners, f, r, c0, dest);
+  if (range && !add_runs_of_channels<kC, kPer, kVecs, true>(list, corners, f, r, 0, dest, *range)) return false;
+  for (int c0 = range ? kStep : 0; c0 < kC; c0 += kStep)  // the first pass checked the values for all
+    add_runs_of_channels<kC, kPer, kVecs, false>(list, corners, f, r, c0, dest, {});
+  return true;
 }
 
 // Whether the list's runs are long: at least 6 edges per kernel cell a row. In one pass over the channels
@@ -546,18 +578,20 @@ constexpr bool runs_in_one_pass() {
 
 // The corners of row r's edges added into dest(cell) (the im2col fill): in runs for the corners of linear
 // interpolation (2D kernels: 4 per edge, 3D: 8) and widths a multiple of 4, in one pass or with long runs
-// (long_runs: the list's, computed once per block), one corner at a time otherwise.
+// (long_runs: the list's, computed once per block), one corner at a time otherwise. range as
+// for_each_corner's.
 template <int kC, typename T, typename Index, typename Dest>
-void add_row_corners(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int64_t r,
-                     bool long_runs, Dest&& dest) {
+bool add_row_corners(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int64_t r,
+                     bool long_runs, Dest&& dest, const ValueRange* range = nullptr) {
   if constexpr (kC > 0 && kC % 4 == 0) {
     if (corners.per_edge == 4 && (long_runs || runs_in_one_pass<T, kC, 4>()))
-      return add_corners_in_runs<kC, 4>(list, corners, f, r, dest);
+      return add_corners_in_runs<kC, 4>(list, corners, f, r, dest, range);
     if (corners.per_edge == 8 && (long_runs || runs_in_one_pass<T, kC, 8>()))
-      return add_corners_in_runs<kC, 8>(list, corners, f, r, dest);
+      return add_corners_in_runs<kC, 8>(list, corners, f, r, dest, range);
   }
   const int C = f.channels;
-  for_each_corner<kC>(list, corners, f, r, [&](int32_t cell, T w, const T* x) { add_scaled<kC>(C, w, x, dest(cell)); });
+  return for_each_corner<kC>(
+      list, corners, f, r, [&](int32_t cell, T w, const T* x) { add_scaled<kC>(C, w, x, dest(cell)); }, range);
 }
 
 // 64-byte aligned storage: the fill's vector updates then never straddle two cache lines.
@@ -654,9 +688,11 @@ void dense_product(const Block<T>& b, int64_t k, int C, const T* filters, [[mayb
     for (int c = 0; c < cout; ++c) out[r * cout + c] = (add ? out[r * cout + c] : T(0)) + rows[r * width + c];
 }
 
+// The block's im2col; with range (apply's check_values) false at the first edge outside it, the block then
+// unspecified.
 template <int kC, typename T, typename Index>
-void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-                bool dense, int64_t first, int64_t count, Block<T>& b) {
+bool fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                bool dense, int64_t first, int64_t count, Block<T>& b, const ValueRange* range) {
   const int C = f.channels, per = corners.per_edge;
   const bool runs = long_runs(list, cells);
   b.first = first;
@@ -672,14 +708,18 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
       const int64_t r = first + rl;
       T* row = b.a.data() + rl * width;
       uint64_t touched = 0;
-      add_row_corners<kC>(list, corners, f, r, runs, [&](int32_t cell) {
-        touched |= uint64_t(1) << (cell & 63);
-        return row + int64_t(cell) * C;
-      });
+      const bool read = add_row_corners<kC>(
+          list, corners, f, r, runs,
+          [&](int32_t cell) {
+            touched |= uint64_t(1) << (cell & 63);
+            return row + int64_t(cell) * C;
+          },
+          range);
+      if (!read) return false;
       if (marked) b.cells_of[rl] = touched;
       if (b.bf16) round_row(row, width, b.words.data() + rl * words);
     }
-    return;
+    return true;
   }
   // Pass 1: which (row, cell) pairs are touched, counted per cell; corners of weight zero count too, as
   // add_corners_in_runs adds their zeros.
@@ -690,7 +730,9 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     const int64_t r = first + rl;
     for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
       const int64_t id = list.id(e) * per;
+      if (range && !range->has_source(list.src[e])) return false;
       for (int k = 0; k < per; ++k) {
+        if (range && !range->has_cell(corners.cell[id + k])) return false;
         const int32_t key = static_cast<int32_t>(rl * cells + corners.cell[id + k]);
         if (b.slot_of[key] == -1) {
           b.slot_of[key] = 0;
@@ -716,21 +758,23 @@ void fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     add_row_corners<kC>(list, corners, f, first + rl, runs,
                         [&](int32_t cell) { return b.a.data() + int64_t(slot[cell]) * C; });
   }
+  return true;
 }
 
 template <typename T, typename Index>
-void build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
-                 bool dense, int64_t first, int64_t count, Block<T>& b, bool rounded = false) {
+bool build_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                 bool dense, int64_t first, int64_t count, Block<T>& b, bool rounded = false,
+                 const ValueRange* range = nullptr) {
   b.bf16 = rounded;
   switch (f.channels) {
-    case 4: return fill_block<4>(list, corners, f, cells, dense, first, count, b);
-    case 7: return fill_block<7>(list, corners, f, cells, dense, first, count, b);
-    case 11: return fill_block<11>(list, corners, f, cells, dense, first, count, b);
-    case 8: return fill_block<8>(list, corners, f, cells, dense, first, count, b);
-    case 16: return fill_block<16>(list, corners, f, cells, dense, first, count, b);
-    case 24: return fill_block<24>(list, corners, f, cells, dense, first, count, b);
-    case 32: return fill_block<32>(list, corners, f, cells, dense, first, count, b);
-    default: return fill_block<0>(list, corners, f, cells, dense, first, count, b);
+    case 4: return fill_block<4>(list, corners, f, cells, dense, first, count, b, range);
+    case 7: return fill_block<7>(list, corners, f, cells, dense, first, count, b, range);
+    case 11: return fill_block<11>(list, corners, f, cells, dense, first, count, b, range);
+    case 8: return fill_block<8>(list, corners, f, cells, dense, first, count, b, range);
+    case 16: return fill_block<16>(list, corners, f, cells, dense, first, count, b, range);
+    case 24: return fill_block<24>(list, corners, f, cells, dense, first, count, b, range);
+    case 32: return fill_block<32>(list, corners, f, cells, dense, first, count, b, range);
+    default: return fill_block<0>(list, corners, f, cells, dense, first, count, b, range);
   }
 }
 
@@ -956,8 +1000,8 @@ enum class Write { Set, Add };
 // out[r] (+)= sum over the edges of row r, corners c: weight * filters[cell_c]^T feature(edge).
 // filters: [cells, C, cout] row-major; out: [rows, cout]. bf16: the dense im2col's products in bfloat16
 // where the build and shapes allow (bf16_filters); the operators ask for it in their forward only.
-// check_values: the sources and cells are checked here (ValuesOutOfRange), the im2col's block by block just
-// before its fill reads them.
+// check_values: the sources and cells are checked here (ValuesOutOfRange), by the im2col fill as it reads
+// them (ValueRange).
 template <typename T, typename Index>
 void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
            const T* filters, int cout, T* out, Write write, bool bf16 = false, bool check_values = false) {
@@ -987,6 +1031,7 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const std::vector<uint32_t> packed = detail::bf16_filters(bf16 && dense, filters, int64_t(cells) * C, cout);
   const std::vector<T> wide = dense ? detail::widened_filters(filters, int64_t(cells) * C, cout) : std::vector<T>();
   std::atomic<bool> out_of_range{false};
+  const detail::ValueRange range{static_cast<uint64_t>(f.sources), static_cast<uint32_t>(cells)};
 #pragma omp parallel if (blocks > 1 && im2col > detail::kSerialWork)
   {
     detail::Block<T>& b = detail::thread_block<T>();
@@ -994,11 +1039,11 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
 #pragma omp for schedule(dynamic, 1)
     for (int64_t blk = 0; blk < blocks; ++blk) {
       const int64_t first = blk * bs, count = std::min(bs, list.rows - first);
-      if (check_values && !detail::rows_in_range(list, corners, first, first + count, cells, f.sources)) {
+      if (!detail::build_block(list, corners, f, cells, dense, first, count, b, !packed.empty(),
+                               check_values ? &range : nullptr)) {
         out_of_range.store(true, std::memory_order_relaxed);
         continue;
       }
-      detail::build_block(list, corners, f, cells, dense, first, count, b, !packed.empty());
       Eigen::Map<Mat> o(out + first * cout, count, cout);
       if (dense) {
         detail::dense_product(b, int64_t(cells) * C, C, filters, packed.empty() ? nullptr : packed.data(), wide,

@@ -131,8 +131,8 @@ TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths
 }
 
 TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour index or corner cell", "[ops]") {
-  // The engine checks these values itself when corners are given (block by block in the im2col, before the
-  // direct and transform-first products): corrupt the last edge, a middle one, or the last corner.
+  // The engine checks these values itself when corners are given (in the im2col's fill as it reads them, before
+  // the direct and transform-first products): corrupt the last edge, a middle one, or the last corner.
   at::manual_seed(68);
   const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
   struct Case {
@@ -144,6 +144,7 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
   // The strategies these shapes take (seen with a temporary print in apply()).
   const std::vector<Case> cases = {{"transform-first", fine2, coarse2, 0.3, 16, 16},
                                    {"dense im2col", coarse2, fine2, 0.3, 16, 16},
+                                   {"dense im2col, a corner at a time (3 channels)", coarse2, fine2, 0.3, 3, 16},
                                    {"direct", fine2, fine2, 0.02, 3, 4},
                                    {"sparse im2col", fine2, fine2, 0.02, 16, 8}};
   for (const auto dtype : {at::kDouble, at::kFloat})
