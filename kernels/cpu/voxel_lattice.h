@@ -2,6 +2,8 @@
 // points, with a 10% hysteresis band, deduplicated, in ascending lattice order (z, y, x).
 #pragma once
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -39,12 +41,12 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
     }
     if (used) offsets.push_back(off);
   }
-  // Every point's two band cells (the second only where it differs) plus the offsets.
-  const auto for_each_corner = [&](auto&& f) {
+  // Every point's two band cells (the second only where it differs) plus the offsets, for points [i0, i1).
+  const auto for_each_corner = [&](int64_t i0, int64_t i1, auto&& f) {
     const auto corners_of = [&](const Key& c) {
       for (const Key& off : offsets) f(Key{c[0] + off[0], c[1] + off[1], c[2] + off[2]});
     };
-    for (int64_t i = 0; i < n; ++i) {
+    for (int64_t i = i0; i < i1; ++i) {
       const Key a = cell_of(points + 3 * i, -0.1), b = cell_of(points + 3 * i, 0.1);
       corners_of(a);
       if (b != a) corners_of(b);
@@ -66,14 +68,24 @@ std::vector<T> voxel_lattice_points(const T* points, int64_t n, const double vox
   std::vector<Key> keys;
   if (cells > 16.0 * double(n) * double(offsets.size()) + 4096) {
     keys.reserve(2 * n * offsets.size());
-    for_each_corner([&](const Key& k) { keys.push_back(k); });
+    for_each_corner(0, n, [&](const Key& k) { keys.push_back(k); });
     std::sort(keys.begin(), keys.end());
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   } else {
     const int64_t ny = hi[1] - lo[1] + 1, nx = hi[2] - lo[2] + 1;
     std::vector<uint8_t> used;  // assigned, not sized at construction: GCC 12 then warns falsely (free-nonheap-object)
     used.assign(static_cast<size_t>(cells), 0);
-    for_each_corner([&](const Key& k) { used[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nx + (k[2] - lo[2])] = 1; });
+    // In parallel: threads may mark a cell at once, all with the same value (relaxed atomic stores, plain
+    // byte stores on x86). The bench lattice's 15k points, 2 threads: 0.16-0.22 -> 0.13-0.19 ms a call.
+    uint8_t* mark = used.data();
+#pragma omp parallel if (n > 4096)
+    {
+      const int64_t t = omp_get_thread_num(), team = omp_get_num_threads();
+      for_each_corner(n * t / team, n * (t + 1) / team, [&](const Key& k) {
+        __atomic_store_n(mark + ((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nx + (k[2] - lo[2]), uint8_t(1),
+                         __ATOMIC_RELAXED);
+      });
+    }
     for (size_t c = 0; c < used.size(); ++c)
       if (used[c]) {
         const int64_t i = static_cast<int64_t>(c);
