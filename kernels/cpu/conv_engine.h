@@ -655,9 +655,10 @@ void round_row([[maybe_unused]] const T* row, [[maybe_unused]] int64_t k, [[mayb
 #endif
 }
 
-// The filters [k, cout] widened with zero columns to the register tiles' narrowest width when cout is
-// narrower (DMCF's coarse scales: 8 and 4 outputs, which Eigen multiplied, repacking the filters for every
-// block); otherwise none. The tiles then multiply zeros too, and still ran faster: see dense_product.
+// The filters [k, cout] widened with zero columns to the register tiles' narrowest width when cout is narrower
+// and a multiple of 4 (DMCF's coarse scales: 8 and 4 outputs, which Eigen multiplied, repacking the filters for
+// every block); otherwise none. The tiles then multiply zeros too, and still ran faster (bench lattice, 2
+// threads: 15k -> 1,089 points, 32 -> 8: 0.96-0.99 -> 0.85-0.88 ms; 15k -> 289, 32 -> 4: 0.58-0.68 -> 0.54-0.55).
 template <typename T>
 std::vector<T> widened_filters(const T* filters, int64_t k, int cout) {
   constexpr int width = tiled_gemm_width<T>();
@@ -685,7 +686,10 @@ void dense_product(const Block<T>& b, int64_t k, int C, const T* filters, [[mayb
   rows.resize(b.count * width);
   gemm<T>(b.count, width, k, b.a.data(), k, wide.data(), rows.data(), false, false, b.support(C));
   for (int64_t r = 0; r < b.count; ++r)
-    for (int c = 0; c < cout; ++c) out[r * cout + c] = (add ? out[r * cout + c] : T(0)) + rows[r * width + c];
+    for (int c = 0; c < cout; ++c) {
+      const T v = rows[r * width + c];
+      out[r * cout + c] = add ? out[r * cout + c] + v : v;
+    }
 }
 
 // The block's im2col; with range (apply's check_values) false at the first edge outside it, the block then

@@ -132,7 +132,7 @@ struct PointCloud {
 // the compiler would otherwise contract the scalar sum in an order of its choosing.
 template <typename T>
 inline T squared_norm(T dx, T dy, T dz) {
-#if defined(__FMA__)
+#if defined(__FMA__) || defined(__AVX512F__)
   return std::fma(dz, dz, std::fma(dy, dy, dx * dx));
 #else
   return dx * dx + dy * dy + dz * dz;
@@ -158,7 +158,7 @@ struct Lanes<float> {
   static Reg sub(Reg a, Reg b) { return _mm512_sub_ps(a, b); }
   static Reg mul(Reg a, Reg b) { return _mm512_mul_ps(a, b); }
   static Reg fmadd(Reg a, Reg b, Reg c) { return _mm512_fmadd_ps(a, b, c); }
-  static Mask le(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_ps_mask(m, a, b, _CMP_LE_OQ); }
+  static Mask not_above(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_ps_mask(m, a, b, _CMP_NGT_UQ); }
   static Mask eq(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_ps_mask(m, a, b, _CMP_EQ_OQ); }
   static void store(float* p, Reg v) { _mm512_storeu_ps(p, v); }
 };
@@ -172,7 +172,7 @@ struct Lanes<double> {
   static Reg sub(Reg a, Reg b) { return _mm512_sub_pd(a, b); }
   static Reg mul(Reg a, Reg b) { return _mm512_mul_pd(a, b); }
   static Reg fmadd(Reg a, Reg b, Reg c) { return _mm512_fmadd_pd(a, b, c); }
-  static Mask le(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_pd_mask(m, a, b, _CMP_LE_OQ); }
+  static Mask not_above(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_pd_mask(m, a, b, _CMP_NGT_UQ); }
   static Mask eq(Mask m, Reg a, Reg b) { return _mm512_mask_cmp_pd_mask(m, a, b, _CMP_EQ_OQ); }
   static void store(double* p, Reg v) { _mm512_storeu_pd(p, v); }
 };
@@ -193,7 +193,7 @@ void for_each_within(const T* const xyz[3], int64_t s, int64_t e, const T q[3], 
     const typename L::Reg x = L::load(live, xyz[0] + s), y = L::load(live, xyz[1] + s), z = L::load(live, xyz[2] + s);
     const typename L::Reg dx = L::sub(x, qx), dy = L::sub(y, qy), dz = L::sub(z, qz);
     const typename L::Reg d2 = L::fmadd(dz, dz, L::fmadd(dy, dy, L::mul(dx, dx)));  // squared_norm's order
-    unsigned within = L::le(live, d2, r);
+    unsigned within = L::not_above(live, d2, r);  // !(d2 > r2), as the scalar test: a NaN distance is a hit
     if (skip_equal) within &= ~unsigned(L::eq(L::eq(L::eq(within, x, qx), y, qy), z, qz));
     if (within == 0) continue;
     alignas(64) T d[L::kCount];
@@ -278,6 +278,7 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
     std::vector<size_t> runs;  // ends of the sorted runs of a query's hits, from its first hit
     std::vector<Hit> merged;
     std::vector<std::pair<size_t, T>> matches;
+    const T* const sorted[3] = {grid.coordinates(0), grid.coordinates(1), grid.coordinates(2)};  // empty: KD-tree
 #pragma omp for schedule(dynamic, 1)
     for (int64_t chunk = 0; chunk < chunks; ++chunk) {
       const int64_t q0 = m * chunk / chunks, q1 = m * (chunk + 1) / chunks;
@@ -296,7 +297,6 @@ void radius_search(const T* points, int64_t n, const T* queries, int64_t m, T ra
           out.emplace_back(static_cast<int32_t>(j), d2);
         };
         // The candidates [s, e) of the grid's order.
-        const T* const sorted[3] = {grid.coordinates(0), grid.coordinates(1), grid.coordinates(2)};
         auto consider_range = [&](int64_t s, int64_t e) {
           detail::for_each_within(sorted, s, e, x, r2, ignore_query_point,
                                   [&](int64_t i, T d2) { out.emplace_back(static_cast<int32_t>(grid.ids()[i]), d2); });
