@@ -401,7 +401,7 @@ using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajo
 // The sources and kernel cells the im2col fill may read, checked as it reads each edge (apply's
 // check_values). A separate pass over each block's edges just before its fill had cost DMCF's 15k step
 // 68.2-69.8 ms against 66.0-67.1 unchecked; checked in the fill, 67.2-68.3 (5 alternating rounds; a pass per
-// row was no faster than per block). As unsigned values, so that negative ones fail too.
+// row instead, in another 5: 67.1-67.8 against 67.7-68.1). As unsigned values, so that negative ones fail too.
 struct ValueRange {
   uint64_t sources;
   uint32_t cells;
