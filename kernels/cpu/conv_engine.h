@@ -414,6 +414,14 @@ struct ValueRange {
     for (int k = 0; k < n; ++k) in &= has_cell(c[k]);
     return in;
   }
+  // An edge: its source and the cells of its per corners, starting at c.
+  template <typename Index>
+  bool has_edge(Index src, const int32_t* c, int per) const {
+    if (!has_source(src)) return false;
+    for (int k = 0; k < per; ++k)
+      if (!has_cell(c[k])) return false;
+    return true;
+  }
 };
 
 // d[0, n) += w * x, n = kC when kC > 0 (a compile-time width), else C.
@@ -447,11 +455,7 @@ inline bool for_each_corner(const EdgeList<Index>& list, const EdgeCorners<T>& c
   }
   for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
     const int64_t id = list.id(e) * per;
-    if (range) {
-      if (!range->has_source(list.src[e])) return false;
-      for (int k = 0; k < per; ++k)
-        if (!range->has_cell(corners.cell[id + k])) return false;
-    }
+    if (range && !range->has_edge(list.src[e], corners.cell + id, per)) return false;
     const T* x = f.mode == FeatureMode::Row ? own : f.src + int64_t(list.src[e]) * C;
     if (kC > 0 || pairs) {
 #pragma omp simd
@@ -734,9 +738,8 @@ bool fill_block(const EdgeList<Index>& list, const EdgeCorners<T>& corners, cons
     const int64_t r = first + rl;
     for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
       const int64_t id = list.id(e) * per;
-      if (range && !range->has_source(list.src[e])) return false;
+      if (range && !range->has_edge(list.src[e], corners.cell + id, per)) return false;
       for (int k = 0; k < per; ++k) {
-        if (range && !range->has_cell(corners.cell[id + k])) return false;
         const int32_t key = static_cast<int32_t>(rl * cells + corners.cell[id + k]);
         if (b.slot_of[key] == -1) {
           b.slot_of[key] = 0;
