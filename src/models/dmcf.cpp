@@ -250,13 +250,8 @@ StepResult DmcfImpl::forward(const at::Tensor& positions, const at::Tensor& velo
   step.positions = x_out.slice(1, 0, o.dim);
   step.velocities = ((x_out - pad_to3(positions)) / o.dt).slice(1, 0, o.dim);
   step.corrections = at::mm(corrections, R);
-  // 9. Fluid neighbours of each fluid particle within r0, itself included: the edges of P -> P's first n
-  // rows with sources below n, counted from their prefix sum at the row splits.
-  const at::Tensor splits = p0.row_splits.slice(0, 0, n + 1);
-  const at::Tensor fluid_before =
-      at::cat({at::zeros({1}, splits.options()), (p0.index.slice(0, 0, splits[n].item<int64_t>()) < n).cumsum(0)});
-  const at::Tensor counts = fluid_before.index_select(0, splits);
-  step.fluid_neighbors = counts.slice(0, 1) - counts.slice(0, 0, n);
+  // 9. Fluid neighbours of each fluid particle within r0, itself included: P -> P's first n rows, sources below n.
+  step.fluid_neighbors = count_sources_below(p0, n, n);
   return step;
 }
 

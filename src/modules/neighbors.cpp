@@ -52,6 +52,48 @@ at::Tensor permuted(const at::Tensor& values, const at::Tensor& perm) {
   return out;
 }
 
+// Rows per task of the loops over a list's rows (DMCF's 15k lists: ~11 edges a row).
+constexpr int64_t kRowGrain = 1024;
+
+// A contiguous CPU list with int64 splits, for the raw loops over its rows.
+bool raw_rows_fit(const NeighborList& list) {
+  return list.index.is_cpu() && list.index.is_contiguous() && list.row_splits.is_contiguous() &&
+         list.row_splits.scalar_type() == at::kLong;
+}
+
+// without_coincident's edges on the CPU: each row's kept edges counted, then copied, both in parallel (its
+// ATen form, masked_select and cumsum on one thread each, took 0.8 ms of DMCF's 15k step).
+void drop_coincident_rows(const NeighborList& list, NeighborList& out) {
+  const int64_t rows = list.row_splits.numel() - 1;
+  const int64_t* splits = list.row_splits.data_ptr<int64_t>();
+  out.row_splits = at::empty_like(list.row_splits);
+  int64_t* kept = out.row_splits.data_ptr<int64_t>();
+  AT_DISPATCH_FLOATING_TYPES(list.squared_distances.scalar_type(), "without_coincident", [&] {
+    const scalar_t* d2 = list.squared_distances.data_ptr<scalar_t>();
+    kept[0] = 0;
+    at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
+      for (int64_t r = lo; r < hi; ++r)
+        kept[r + 1] = std::count_if(d2 + splits[r], d2 + splits[r + 1], [](scalar_t d) { return d != 0; });
+    });
+    for (int64_t r = 0; r < rows; ++r) kept[r + 1] += kept[r];
+    out.squared_distances = at::empty({kept[rows]}, list.squared_distances.options());
+    out.index = at::empty({kept[rows]}, list.index.options());
+    scalar_t* d2_out = out.squared_distances.data_ptr<scalar_t>();
+    AT_DISPATCH_INDEX_TYPES(list.index.scalar_type(), "without_coincident", [&] {
+      const index_t* from = list.index.data_ptr<index_t>();
+      index_t* to = out.index.data_ptr<index_t>();
+      at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
+        for (int64_t r = lo; r < hi; ++r)
+          for (int64_t e = splits[r], o = kept[r]; e < splits[r + 1]; ++e)
+            if (d2[e] != 0) {
+              to[o] = from[e];
+              d2_out[o++] = d2[e];
+            }
+      });
+    });
+  });
+}
+
 }  // namespace
 
 at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window) {
@@ -92,15 +134,42 @@ NeighborList without_coincident(const NeighborList& list, double radius, Window 
   if (!list.squared_distances.defined())
     throw std::invalid_argument("without_coincident: the list has no squared distances (a transposed list)");
   at::NoGradGuard no_grad;
-  const at::Tensor keep = list.squared_distances != 0;
   NeighborList out;
-  out.index = list.index.masked_select(keep);
-  out.squared_distances = list.squared_distances.masked_select(keep);
+  if (raw_rows_fit(list) && raw_loop_fits(list.squared_distances)) {
+    drop_coincident_rows(list, out);
+  } else {
+    const at::Tensor keep = list.squared_distances != 0;
+    out.index = list.index.masked_select(keep);
+    out.squared_distances = list.squared_distances.masked_select(keep);
+    // Kept edges before each row start: the exclusive prefix sum of keep, read at the old row splits.
+    const at::Tensor kept_before = at::cat({at::zeros({1}, list.row_splits.options()), keep.cumsum(0)});
+    out.row_splits = kept_before.index_select(0, list.row_splits);
+  }
   out.importance = window_importance(out.squared_distances, radius, window);
-  // Kept edges before each row start: the exclusive prefix sum of keep, read at the old row splits.
-  const at::Tensor kept_before = at::cat({at::zeros({1}, list.row_splits.options()), keep.cumsum(0)});
-  out.row_splits = kept_before.index_select(0, list.row_splits);
   return out;
+}
+
+at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t limit) {
+  at::NoGradGuard no_grad;
+  if (!raw_rows_fit(list)) {
+    // Edges with a source below limit before each of the first rows + 1 row starts (prefix sums), differenced.
+    const at::Tensor splits = list.row_splits.slice(0, 0, rows + 1);
+    const at::Tensor edges = list.index.slice(0, 0, splits[rows].item<int64_t>());
+    const at::Tensor before =
+        at::cat({at::zeros({1}, splits.options()), (edges < limit).cumsum(0)}).index_select(0, splits);
+    return before.slice(0, 1) - before.slice(0, 0, rows);
+  }
+  at::Tensor counts = at::empty({rows}, list.row_splits.options());
+  const int64_t* splits = list.row_splits.data_ptr<int64_t>();
+  int64_t* c = counts.data_ptr<int64_t>();
+  AT_DISPATCH_INDEX_TYPES(list.index.scalar_type(), "count_sources_below", [&] {
+    const index_t* src = list.index.data_ptr<index_t>();
+    at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
+      for (int64_t r = lo; r < hi; ++r)
+        c[r] = std::count_if(src + splits[r], src + splits[r + 1], [&](index_t j) { return j < limit; });
+    });
+  });
+  return counts;
 }
 
 NeighborList transposed(const NeighborList& list, int64_t num_points) {

@@ -33,6 +33,10 @@ NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries,
 // ignore_query_points), which differ only for points closer than ~1e-19.
 NeighborList without_coincident(const NeighborList& list, double radius, Window window);
 
+// For each of the first `rows` rows of list: how many of its edges have a source below `limit` ([rows] int64;
+// DMCF's fluid neighbours: P -> P's fluid rows and fluid sources).
+at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t limit);
+
 // The list of the opposite direction (queries and points swapped, same radius and window) from `list`, whose
 // sources are num_points points: the same edges and importances without a second search (CPU tensors; no
 // corners). Equal to find_neighbors with the arguments swapped (ignore_query_points false).
