@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "dmcf/ops.h"
 #include "modules/raw_loop.h"
@@ -52,13 +53,24 @@ at::Tensor permuted(const at::Tensor& values, const at::Tensor& perm) {
   return out;
 }
 
-// Rows per task of the loops over a list's rows (DMCF's 15k lists: ~11 edges a row).
+// The fewest rows a task of the loops over a list's rows takes (DMCF's 15k lists: ~11 edges a row).
 constexpr int64_t kRowGrain = 1024;
 
-// A contiguous CPU list with int64 splits, for the raw loops over its rows.
+// A list for the raw loops over its rows: contiguous CPU tensors, an int32 or int64 index, int64 splits.
 bool raw_rows_fit(const NeighborList& list) {
-  return list.index.is_cpu() && list.index.is_contiguous() && list.row_splits.is_contiguous() &&
-         list.row_splits.scalar_type() == at::kLong;
+  const auto index_type = list.index.scalar_type();
+  return list.index.is_cpu() && list.row_splits.is_cpu() && list.index.is_contiguous() &&
+         list.row_splits.is_contiguous() && (index_type == at::kInt || index_type == at::kLong) &&
+         list.row_splits.scalar_type() == at::kLong && list.row_splits.numel() > 0;
+}
+
+// counts[r] = how many of row r's values (values[splits[r]], ..., values[splits[r + 1] - 1]) satisfy `keep`,
+// for rows [0, rows), in parallel.
+template <typename V, typename Keep>
+void count_per_row(const int64_t* splits, int64_t rows, const V* values, Keep keep, int64_t* counts) {
+  at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
+    for (int64_t r = lo; r < hi; ++r) counts[r] = std::count_if(values + splits[r], values + splits[r + 1], keep);
+  });
 }
 
 // without_coincident's edges on the CPU: each row's kept edges counted, then copied, both in parallel (its
@@ -71,10 +83,7 @@ void drop_coincident_rows(const NeighborList& list, NeighborList& out) {
   AT_DISPATCH_FLOATING_TYPES(list.squared_distances.scalar_type(), "without_coincident", [&] {
     const scalar_t* d2 = list.squared_distances.data_ptr<scalar_t>();
     kept[0] = 0;
-    at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
-      for (int64_t r = lo; r < hi; ++r)
-        kept[r + 1] = std::count_if(d2 + splits[r], d2 + splits[r + 1], [](scalar_t d) { return d != 0; });
-    });
+    count_per_row(splits, rows, d2, [](scalar_t d) { return d != 0; }, kept + 1);
     for (int64_t r = 0; r < rows; ++r) kept[r + 1] += kept[r];
     out.squared_distances = at::empty({kept[rows]}, list.squared_distances.options());
     out.index = at::empty({kept[rows]}, list.index.options());
@@ -150,7 +159,10 @@ NeighborList without_coincident(const NeighborList& list, double radius, Window 
 }
 
 at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t limit) {
-  at::NoGradGuard no_grad;
+  if (rows < 0 || rows >= list.row_splits.numel())
+    throw std::invalid_argument("count_sources_below: rows: expected 0 to " +
+                                std::to_string(list.row_splits.numel() - 1) + " (the list's rows), got " +
+                                std::to_string(rows));
   if (!raw_rows_fit(list)) {
     // Edges with a source below limit before each of the first rows + 1 row starts (prefix sums), differenced.
     const at::Tensor splits = list.row_splits.slice(0, 0, rows + 1);
@@ -163,11 +175,7 @@ at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t l
   const int64_t* splits = list.row_splits.data_ptr<int64_t>();
   int64_t* c = counts.data_ptr<int64_t>();
   AT_DISPATCH_INDEX_TYPES(list.index.scalar_type(), "count_sources_below", [&] {
-    const index_t* src = list.index.data_ptr<index_t>();
-    at::parallel_for(0, rows, kRowGrain, [&](int64_t lo, int64_t hi) {
-      for (int64_t r = lo; r < hi; ++r)
-        c[r] = std::count_if(src + splits[r], src + splits[r + 1], [&](index_t j) { return j < limit; });
-    });
+    count_per_row(splits, rows, list.index.data_ptr<index_t>(), [&](index_t j) { return j < limit; }, c);
   });
   return counts;
 }

@@ -15,8 +15,8 @@ enum class Window { None, Poly6, Peak };
 Window parse_window(const std::string& name);
 
 struct NeighborList {
-  at::Tensor index;       // [E] int32
-  at::Tensor row_splits;  // [num_queries + 1] int64
+  at::Tensor index;       // [E] int32 (int64 accepted)
+  at::Tensor row_splits;  // [num_queries + 1] int64, from 0 to E
   at::Tensor importance;  // [E] window values, or empty for Window::None
   at::Tensor squared_distances;  // [E] (find_neighbors), or undefined (transposed)
   // The interpolation corners of the layers that read this list (ContinuousConv::add_corners), or undefined.
@@ -34,7 +34,7 @@ NeighborList find_neighbors(const at::Tensor& points, const at::Tensor& queries,
 NeighborList without_coincident(const NeighborList& list, double radius, Window window);
 
 // For each of the first `rows` rows of list: how many of its edges have a source below `limit` ([rows] int64;
-// DMCF's fluid neighbours: P -> P's fluid rows and fluid sources).
+// DMCF's fluid neighbours: P -> P's fluid rows and fluid sources). rows beyond the list's throw.
 at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t limit);
 
 // The list of the opposite direction (queries and points swapped, same radius and window) from `list`, whose

@@ -103,23 +103,35 @@ TEST_CASE("forward_parts: two layers over the parts of one point set equal the t
 }
 
 TEST_CASE("without_coincident: filtering the list with self edges equals the search that ignores them", "[ops]") {
-  // 4,000 points: rows in several tasks of the CPU's parallel loops.
-  for (const int64_t n : {90, 4000}) {
-    CAPTURE(n);
-    at::manual_seed(10);
-    at::Tensor p = points(n, true);
-    p[17] = p[3];  // a duplicate: both copies are dropped from each other's rows, as by the search
-    const double radius = n < 1000 ? 0.15 : 0.03;
-    const dmcf::NeighborList all = dmcf::find_neighbors(p, p, radius, dmcf::Window::Poly6, false);
-    const dmcf::NeighborList got = dmcf::without_coincident(all, radius, dmcf::Window::Peak);
-    const dmcf::NeighborList want = dmcf::find_neighbors(p, p, radius, dmcf::Window::Peak, true);
-    REQUIRE(want.index.size(0) < all.index.size(0) - n);  // the duplicate's two edges went too
-    CHECK(at::equal(got.index, want.index));
-    CHECK(at::equal(got.row_splits, want.row_splits));
-    CHECK(at::equal(got.importance, want.importance));
-    CHECK(at::equal(got.squared_distances, want.squared_distances));
-  }
-  const dmcf::NeighborList all = dmcf::find_neighbors(points(90, true), points(90, true), 0.15, dmcf::Window::Poly6, false);
+  // 4,000 points: rows in several tasks of the CPU's parallel loops; the wide copy: an int64 index, double
+  // distances (the search's own are int32 and float).
+  for (const int64_t n : {90, 4000})
+    for (const bool wide : {false, true}) {
+      CAPTURE(n, wide);
+      at::manual_seed(10);
+      at::Tensor p = points(n, true);
+      p[17] = p[3];  // a duplicate: both copies are dropped from each other's rows, as by the search
+      const double radius = n < 1000 ? 0.15 : 0.03;
+      dmcf::NeighborList all = dmcf::find_neighbors(p, p, radius, dmcf::Window::Poly6, false);
+      dmcf::NeighborList want = dmcf::find_neighbors(p, p, radius, dmcf::Window::Peak, true);
+      if (wide)
+        for (dmcf::NeighborList* l : {&all, &want}) {
+          l->index = l->index.to(at::kLong);
+          l->squared_distances = l->squared_distances.to(at::kDouble);
+        }
+      const dmcf::NeighborList got = dmcf::without_coincident(all, radius, dmcf::Window::Peak);
+      REQUIRE(want.index.size(0) < all.index.size(0) - n);  // the duplicate's two edges went too
+      CHECK(got.index.scalar_type() == all.index.scalar_type());
+      CHECK(at::equal(got.index, want.index));
+      CHECK(at::equal(got.row_splits, want.row_splits));
+      CHECK(at::equal(got.squared_distances, want.squared_distances));
+      if (wide)  // in double from double distances, against the search's float
+        CHECK(at::allclose(got.importance.to(at::kFloat), want.importance, 0, 1e-6));
+      else
+        CHECK(at::equal(got.importance, want.importance));
+    }
+  const at::Tensor p = points(90, true);
+  const dmcf::NeighborList all = dmcf::find_neighbors(p, p, 0.15, dmcf::Window::Poly6, false);
   CHECK_THROWS_WITH(dmcf::without_coincident(dmcf::transposed(all, 90), 0.15, dmcf::Window::Peak),
                     Catch::Contains("no squared distances"));
 }
@@ -127,18 +139,24 @@ TEST_CASE("without_coincident: filtering the list with self edges equals the sea
 TEST_CASE("count_sources_below: per row, the edges whose source index is below the limit", "[ops]") {
   at::manual_seed(12);
   const at::Tensor p = points(3000, true);
-  const dmcf::NeighborList list = dmcf::find_neighbors(p, p, 0.04, dmcf::Window::None, false);
+  dmcf::NeighborList list = dmcf::find_neighbors(p, p, 0.04, dmcf::Window::None, false);
   const int64_t rows = 2500, limit = 1700;
-  const at::Tensor got = dmcf::count_sources_below(list, rows, limit);
-  REQUIRE(got.sizes() == at::IntArrayRef{rows});
-  REQUIRE(got.scalar_type() == at::kLong);
   // Each edge's row from the splits, then the edges below the limit added up per row.
   const at::Tensor counts = list.row_splits.slice(0, 1) - list.row_splits.slice(0, 0, -1);
   const at::Tensor row_of = at::repeat_interleave(counts);
   const at::Tensor below = (list.index < limit).to(at::kLong);
   const at::Tensor want = at::zeros({p.size(0)}, at::kLong).index_add_(0, row_of, below).slice(0, 0, rows);
-  CHECK(at::equal(got, want));
-  CHECK(got.sum().item<int64_t>() < counts.slice(0, 0, rows).sum().item<int64_t>());  // some sources are not
+  REQUIRE(want.sum().item<int64_t>() < counts.slice(0, 0, rows).sum().item<int64_t>());  // some sources are not
+  for (const bool wide : {false, true}) {
+    CAPTURE(wide);
+    if (wide) list.index = list.index.to(at::kLong);
+    const at::Tensor got = dmcf::count_sources_below(list, rows, limit);
+    REQUIRE(got.sizes() == at::IntArrayRef{rows});
+    REQUIRE(got.scalar_type() == at::kLong);
+    CHECK(at::equal(got, want));
+  }
+  CHECK(dmcf::count_sources_below(list, 0, limit).numel() == 0);
+  CHECK_THROWS_WITH(dmcf::count_sources_below(list, 3001, limit), Catch::Contains("rows: expected 0 to 3000"));
 }
 
 TEST_CASE("transposed: the lists of the swapped search, importances included", "[ops]") {
