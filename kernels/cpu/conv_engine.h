@@ -13,6 +13,8 @@
 //    cells of a row are touched (cross-scale and 3D convolutions);
 //  - sparse: only the touched (row, cell) pairs, grouped by cell, and one small GEMM per cell; right for
 //    DMCF's scale-0 layers, where ~5 neighbours touch ~20 of 64 cells.
+// apply() may instead transform the sources first or multiply straight from the corners (apply_direct,
+// apply_direct_wide), by the cost estimates next to each.
 #pragma once
 
 #include <omp.h>
@@ -992,6 +994,80 @@ void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, co
   }
 }
 
+// apply() straight from the corners for narrow inputs and wide outputs (a coarse scale read by a fine one:
+// DMCF's 4 -> 32 onto 15k points): every corner adds (weight * x[c]) filters[cell, c, :] into the row's sum,
+// with the filters in their own layout [cells, C, cout] (kC * kOut values a cell) held in L1. The edges'
+// corners go to kSets sums in turn, so that the multiply-adds of consecutive corners do not wait for each
+// other. No im2col is written or multiplied.
+template <int kC, int kOut, int kPer, typename T, typename Index>
+void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* src, const T* filters,
+                       T* out, bool add) {
+  using V = Vectors<T, kOut>;
+  using Vec = typename V::Vec;
+  constexpr int kVecs = V::kCount, kLanes = V::kLanes;
+  constexpr int kSets = std::max(1, std::min(kPer, kVectorRegisters / 2 / kVecs));  // half the registers
+  const bool parallel = direct_cost(corners.size, kC, kOut) > kSerialWork;
+#pragma omp parallel for schedule(dynamic, 64) if (parallel)
+  for (int64_t r = 0; r < list.rows; ++r) {
+    Vec acc[kSets][kVecs] = {};
+    for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+      const int64_t id = list.id(e) * kPer;
+      const T* x = src + int64_t(list.src[e]) * kC;
+      for (int k = 0; k < kPer; ++k) {
+        const T w = corners.weight[id + k];
+        const T* wc = filters + int64_t(corners.cell[id + k]) * (kC * kOut);
+        for (int c = 0; c < kC; ++c) {
+          const T wx = w * x[c];
+          for (int v = 0; v < kVecs; ++v) acc[k % kSets][v] += wx * V::load(wc + c * kOut + v * kLanes);
+        }
+      }
+    }
+    for (int k = 1; k < kSets; ++k)
+      for (int v = 0; v < kVecs; ++v) acc[0][v] += acc[k][v];
+    T* o = out + r * kOut;
+    for (int v = 0; v < kVecs; ++v) V::store(o + v * kLanes, add ? V::load(o + v * kLanes) + acc[0][v] : acc[0][v]);
+  }
+}
+
+// The widths apply_direct_wide has: 4 or 8 input channels, 16 or 32 outputs, 4 or 8 corners an edge.
+inline bool has_wide_direct(int cin, int cout, int per_edge) {
+  return (cin == 4 || cin == 8) && (cout == 16 || cout == 32) && (per_edge == 4 || per_edge == 8);
+}
+
+// apply_direct_wide in multiply-adds (im2col_cost's units), where it has the widths, the features are the
+// sources' and the filters stay in L1 (32 KB): live * cin * cout at 0.4 each. Measured on DMCF's coarse-to-fine
+// lists (bench lattice, 15k rows, ~48 live corners and ~44 touched cells a row; 2 threads, AVX-512, min of 60
+// calls), against the im2col: 289 -> 15,129, 4 -> 32: 0.82 against 1.14 ms; 289 -> 3,969, 4 -> 16: 0.15
+// against 0.26; 1,089 -> 3,969, 8 -> 16: 0.28 against 0.36; but 3,969 -> 15,129, 8 -> 32 (64 KB of filters):
+// 1.93 against 1.81. Other targets keep the im2col (not measured there).
+template <typename T>
+double wide_direct_cost(int64_t live, int cells, int cin, int cout, int per_edge, FeatureMode mode) {
+#if defined(__AVX512F__)
+  const bool fits = int64_t(cells) * cin * cout * int64_t(sizeof(T)) <= (32 << 10);
+  if (mode == FeatureMode::Source && fits && has_wide_direct(cin, cout, per_edge))
+    return 0.4 * double(live) * cin * cout;
+#endif
+  return INFINITY;
+}
+
+// apply_direct_wide at runtime widths (has_wide_direct's) with source features.
+template <typename T, typename Index>
+void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
+                       const T* filters, int cout, T* out, bool add) {
+  const auto with = [&](auto c, auto o) {
+    constexpr int kC = decltype(c)::value, kOut = decltype(o)::value;
+    if (corners.per_edge == 4) return apply_direct_wide<kC, kOut, 4>(list, corners, f.src, filters, out, add);
+    apply_direct_wide<kC, kOut, 8>(list, corners, f.src, filters, out, add);
+  };
+  using std::integral_constant;
+  using C4 = integral_constant<int, 4>;
+  using C8 = integral_constant<int, 8>;
+  using O16 = integral_constant<int, 16>;
+  using O32 = integral_constant<int, 32>;
+  if (f.channels == 4) return cout == 32 ? with(C4(), O32()) : with(C4(), O16());
+  return cout == 32 ? with(C8(), O32()) : with(C8(), O16());
+}
+
 }  // namespace detail
 
 // Whether rows that read these corners are better grouped by source (see detail::prefer_by_source).
@@ -1026,8 +1102,11 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const double im2col = detail::im2col_cost<T>(live, list.rows, cells, C, cout, pairs);
   const double transform = transformable ? detail::transform_cost<T>(live, f.sources, cells, C, cout, pairs) : INFINITY;
   const bool direct = cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform);
-  if (direct || transform < im2col) {
+  const bool wide_direct = !direct && detail::wide_direct_cost<T>(live, cells, C, cout, corners.per_edge, f.mode) <
+                                    std::min(im2col, transform);
+  if (direct || wide_direct || transform < im2col) {
     if (check_values) detail::require_in_range(list, corners, cells, f.sources);
+    if (wide_direct) return detail::apply_direct_wide(list, corners, f, filters, cout, out, write == Write::Add);
     clear();
     if (direct) return detail::apply_direct(list, corners, f, cells, filters, cout, out);
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);

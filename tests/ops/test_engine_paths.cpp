@@ -111,6 +111,8 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 8);  // the same with widths the fill has fixed-size loops for
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 16, 3);  // sparse, with corners of weight zero
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16, 3);  // dense, the same
+  const at::Tensor mid2 = random_points(700, 2);
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 4, 16);  // the direct products into wide outputs (32 KB of filters)
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4});
@@ -126,8 +128,14 @@ TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths
   check_pair(mid2, mid2, 0.08, {1, 8, 8}, 24, 16, 0, true);
   check_pair(fine2, coarse2, 0.3, {1, 8, 8}, 8, 32, 0, true);      // coarse-to-fine
   check_pair(fine2, fine2, 0.02, {1, 8, 8}, 16, 16, 0, true);      // sparse im2col
-  const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
+  // Coarse-to-fine with narrow inputs, a dozen sources a row: the direct products into wide outputs (filters
+  // in L1), forward; the fine-to-coarse ones' feature gradient (4 -> 32 over the inverted lists).
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 4, 32, 0, true);
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 16, 3, true);  // zero weights
+  check_pair(mid2, fine2, 0.07, {1, 8, 8}, 32, 4, 0, true);
+  const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3), mid3 = random_points(300, 3);
   check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16, 0, true);     // 3D, 8 corners an edge
+  check_pair(fine3, mid3, 0.16, {3, 4, 4}, 4, 16, 0, true);        // 3D, the direct products into wide outputs
 }
 
 TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour index or corner cell", "[ops]") {
