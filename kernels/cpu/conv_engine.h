@@ -995,10 +995,11 @@ void apply_direct(const EdgeList<Index>& list, const EdgeCorners<T>& corners, co
 }
 
 // apply() straight from the corners for narrow inputs and wide outputs (a coarse scale read by a fine one:
-// DMCF's 4 -> 32 onto 15k points): every corner adds (weight * x[c]) filters[cell, c, :] into the row's sum,
-// with the filters in their own layout [cells, C, cout] (kC * kOut values a cell) held in L1. The edges'
-// corners go to kSets sums in turn, so that the multiply-adds of consecutive corners do not wait for each
-// other. No im2col is written or multiplied.
+// DMCF's 4 -> 32 onto 15k points): every corner adds weight * sum_c x[c] filters[cell, c, :] into the row's
+// sum, with the filters in their own layout [cells, C, cout] (kC * kOut values a cell) held in L1. No im2col
+// is written or multiplied. Each corner sums its channels before its weight scales them (scaling each channel
+// first had cost a multiply per channel: 15k rows from 289 points, 4 -> 32, 0.82 against 0.74 ms), and the
+// edges' corners go to kSets sums in turn, so that consecutive corners do not wait for each other.
 template <int kC, int kOut, int kPer, typename T, typename Index>
 void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* src, const T* filters,
                        T* out, bool add) {
@@ -1014,12 +1015,13 @@ void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corner
       const int64_t id = list.id(e) * kPer;
       const T* x = src + int64_t(list.src[e]) * kC;
       for (int k = 0; k < kPer; ++k) {
-        const T w = corners.weight[id + k];
         const T* wc = filters + int64_t(corners.cell[id + k]) * (kC * kOut);
-        for (int c = 0; c < kC; ++c) {
-          const T wx = w * x[c];
-          for (int v = 0; v < kVecs; ++v) acc[k % kSets][v] += wx * V::load(wc + c * kOut + v * kLanes);
-        }
+        Vec t[kVecs];
+        for (int v = 0; v < kVecs; ++v) t[v] = x[0] * V::load(wc + v * kLanes);
+        for (int c = 1; c < kC; ++c)
+          for (int v = 0; v < kVecs; ++v) t[v] += x[c] * V::load(wc + c * kOut + v * kLanes);
+        const T w = corners.weight[id + k];
+        for (int v = 0; v < kVecs; ++v) acc[k % kSets][v] += w * t[v];
       }
     }
     for (int k = 1; k < kSets; ++k)
@@ -1037,9 +1039,10 @@ inline bool has_wide_direct(int cin, int cout, int per_edge) {
 // apply_direct_wide in multiply-adds (im2col_cost's units), where it has the widths, the features are the
 // sources' and the filters stay in L1 (32 KB): live * cin * cout at 0.4 each. Measured on DMCF's coarse-to-fine
 // lists (bench lattice, 15k rows, ~48 live corners and ~44 touched cells a row; 2 threads, AVX-512, min of 60
-// calls), against the im2col: 289 -> 15,129, 4 -> 32: 0.82 against 1.14 ms; 289 -> 3,969, 4 -> 16: 0.15
-// against 0.26; 1,089 -> 3,969, 8 -> 16: 0.28 against 0.36; but 3,969 -> 15,129, 8 -> 32 (64 KB of filters):
-// 1.93 against 1.81. Other targets keep the im2col (not measured there).
+// calls), against the im2col: 289 -> 15,129, 4 -> 32: 0.74 against 1.14 ms; 289 -> 3,969, 4 -> 16: 0.12
+// against 0.26; 1,089 -> 3,969, 8 -> 16: 0.20 against 0.36; but 3,969 -> 15,129, 8 -> 32 (64 KB of filters):
+// 1.74-1.76 against 1.80, and 1.90-1.95 against 1.86-1.95 with the channels in two groups of 4, each group
+// over a block of rows. Other targets keep the im2col (not measured there).
 template <typename T>
 double wide_direct_cost(int64_t live, int cells, int cin, int cout, int per_edge, FeatureMode mode) {
 #if defined(__AVX512F__)
