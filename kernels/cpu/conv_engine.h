@@ -1031,9 +1031,9 @@ void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corner
   }
 }
 
-// The widths apply_direct_wide has: 4 or 8 input channels, 16 or 32 outputs, 4 or 8 corners an edge.
+// The widths apply_direct_wide has: 4 or 8 input channels, 16, 24 or 32 outputs, 4 or 8 corners an edge.
 inline bool has_wide_direct(int cin, int cout, int per_edge) {
-  return (cin == 4 || cin == 8) && (cout == 16 || cout == 32) && (per_edge == 4 || per_edge == 8);
+  return (cin == 4 || cin == 8) && (cout == 16 || cout == 24 || cout == 32) && (per_edge == 4 || per_edge == 8);
 }
 
 // apply_direct_wide in multiply-adds (im2col_cost's units), where it has the widths, the features are the
@@ -1042,7 +1042,9 @@ inline bool has_wide_direct(int cin, int cout, int per_edge) {
 // calls), against the im2col: 289 -> 15,129, 4 -> 32: 0.74 against 1.14 ms; 289 -> 3,969, 4 -> 16: 0.12
 // against 0.26; 1,089 -> 3,969, 8 -> 16: 0.20 against 0.36; but 3,969 -> 15,129, 8 -> 32 (64 KB of filters):
 // 1.74-1.76 against 1.80, and 1.90-1.95 against 1.86-1.95 with the channels in two groups of 4, each group
-// over a block of rows. Other targets keep the im2col (not measured there).
+// over a block of rows. The feature gradients of fine-to-coarse convolutions into 4 channels run here too
+// (the same pass over the inverted lists): 15k -> 289, 32 -> 4: 2.13-2.19 -> 1.68-1.73 ms for the backward;
+// 15k -> 1,089, 24 -> 4: 2.94-3.01 -> 2.52-2.61. Other targets keep the im2col (not measured there).
 template <typename T>
 double wide_direct_cost(int64_t live, int cells, int cin, int cout, int per_edge, FeatureMode mode) {
 #if defined(__AVX512F__)
@@ -1066,9 +1068,10 @@ void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corner
   using C4 = integral_constant<int, 4>;
   using C8 = integral_constant<int, 8>;
   using O16 = integral_constant<int, 16>;
+  using O24 = integral_constant<int, 24>;
   using O32 = integral_constant<int, 32>;
-  if (f.channels == 4) return cout == 32 ? with(C4(), O32()) : with(C4(), O16());
-  return cout == 32 ? with(C8(), O32()) : with(C8(), O16());
+  if (f.channels == 4) return cout == 32 ? with(C4(), O32()) : cout == 24 ? with(C4(), O24()) : with(C4(), O16());
+  return cout == 32 ? with(C8(), O32()) : cout == 24 ? with(C8(), O24()) : with(C8(), O16());
 }
 
 }  // namespace detail

@@ -133,6 +133,7 @@ TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths
   check_pair(fine2, mid2, 0.07, {1, 8, 8}, 4, 32, 0, true);
   check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 16, 3, true);  // zero weights
   check_pair(mid2, fine2, 0.07, {1, 8, 8}, 32, 4, 0, true);
+  check_pair(mid2, fine2, 0.07, {1, 8, 8}, 24, 4, 0, true);  // the gradient 4 -> 24 (DMCF's layer 1)
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3), mid3 = random_points(300, 3);
   check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16, 0, true);     // 3D, 8 corners an edge
   check_pair(fine3, mid3, 0.16, {3, 4, 4}, 4, 16, 0, true);        // 3D, the direct products into wide outputs
