@@ -14,7 +14,7 @@
 //  - sparse: only the touched (row, cell) pairs, grouped by cell, and one small GEMM per cell; right for
 //    DMCF's scale-0 layers, where ~5 neighbours touch ~20 of 64 cells.
 // apply() may instead transform the sources first or multiply straight from the corners (apply_direct,
-// apply_direct_wide), by the cost estimates next to each.
+// apply_direct_wide, apply_by_cell), by the cost estimates next to each.
 #pragma once
 
 #include <omp.h>
@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -1031,18 +1032,97 @@ void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corner
   }
 }
 
+// apply() straight from the corners, grouped by kernel cell: per block of rows, the corners are sorted by cell
+// (a counting sort), and each cell's filters, kC x kGroup vectors of outputs, stay in registers while its corners
+// add weight * sum_c x[c] filters[cell, c, :] into their rows' outputs (in L1 for the block). Where the filters
+// of all cells outgrow L1 (8 -> 32: 64 KB), this reads them once a block instead of once a corner. Corners of
+// weight zero add zeros, as in apply_direct_wide.
+template <int kC, int kOut, int kPer, typename T, typename Index>
+void apply_by_cell(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const T* src, int cells,
+                   const T* filters, T* out, bool add) {
+  using V = Vectors<T, kOut>;
+  using Vec = typename V::Vec;
+  constexpr int kLanes = V::kLanes, kVecs = V::kCount;
+  // Output vectors per pass over a block's cells: a cell's filters then take kC * kGroup registers, half of them.
+  constexpr int kGroup = std::max(1, std::min(kVecs, kVectorRegisters / 2 / kC));
+  static_assert(kVecs % kGroup == 0, "output groups");
+  constexpr int64_t kBlock = 128;  // rows: their outputs (kBlock * kOut values) stay in L1
+  const int64_t blocks = (list.rows + kBlock - 1) / kBlock;
+  const bool parallel = blocks > 1 && direct_cost(corners.size, kC, kOut) > kSerialWork;
+#pragma omp parallel if (parallel)
+  {
+    std::vector<int32_t> start(cells + 1), next(cells), row;
+    std::vector<Index> source;
+    std::vector<T> weight;
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+      const int64_t r0 = blk * kBlock, r1 = std::min(list.rows, r0 + kBlock);
+      const int64_t n = (list.splits[r1] - list.splits[r0]) * kPer;
+      row.resize(n);
+      source.resize(n);
+      weight.resize(n);
+      std::fill(start.begin(), start.end(), 0);
+      for (int64_t e = list.splits[r0]; e < list.splits[r1]; ++e)
+        for (int k = 0; k < kPer; ++k) ++start[corners.cell[list.id(e) * kPer + k] + 1];
+      for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
+      std::copy(start.begin(), start.end() - 1, next.begin());
+      for (int64_t r = r0; r < r1; ++r)
+        for (int64_t e = list.splits[r]; e < list.splits[r + 1]; ++e) {
+          const int64_t id = list.id(e) * kPer;
+          for (int k = 0; k < kPer; ++k) {
+            const int32_t at = next[corners.cell[id + k]]++;
+            row[at] = static_cast<int32_t>(r - r0);
+            source[at] = list.src[e];
+            weight[at] = corners.weight[id + k];
+          }
+        }
+      T* block_out = out + r0 * kOut;
+      if (!add) std::fill(block_out, block_out + (r1 - r0) * kOut, T(0));
+      for (int g = 0; g < kVecs; g += kGroup)
+        for (int cell = 0; cell < cells; ++cell) {
+          if (start[cell] == start[cell + 1]) continue;
+          Vec f[kC][kGroup];
+          const T* fc = filters + int64_t(cell) * kC * kOut + g * kLanes;
+          for (int c = 0; c < kC; ++c)
+            for (int v = 0; v < kGroup; ++v) f[c][v] = V::load(fc + c * kOut + v * kLanes);
+          for (int32_t i = start[cell]; i < start[cell + 1]; ++i) {
+            const T* x = src + int64_t(source[i]) * kC;
+            // Two partial sums over the channels: one chain of kC multiply-adds had bound each corner.
+            Vec t[kGroup], u[kGroup];
+            for (int v = 0; v < kGroup; ++v) {
+              t[v] = x[0] * f[0][v];
+              u[v] = x[1] * f[1][v];
+            }
+            for (int c = 2; c < kC; c += 2)
+              for (int v = 0; v < kGroup; ++v) {
+                t[v] += x[c] * f[c][v];
+                u[v] += x[c + 1] * f[c + 1][v];
+              }
+            T* o = block_out + int64_t(row[i]) * kOut + g * kLanes;
+            const T w = weight[i];
+            for (int v = 0; v < kGroup; ++v) V::store(o + v * kLanes, V::load(o + v * kLanes) + w * (t[v] + u[v]));
+          }
+        }
+    }
+  }
+}
+
 // The widths apply_direct_wide has: 4 or 8 input channels, 16, 24 or 32 outputs, 4 or 8 corners an edge.
 inline bool has_wide_direct(int cin, int cout, int per_edge) {
   return (cin == 4 || cin == 8) && (cout == 16 || cout == 24 || cout == 32) && (per_edge == 4 || per_edge == 8);
 }
+
+// The widths apply_by_cell has: 8 input channels into 32 outputs (whose filters outgrow L1, so that
+// apply_direct_wide does not take them), 4 corners an edge (2D kernels; 3D ones were not measured).
+inline bool has_by_cell(int cin, int cout, int per_edge) { return cin == 8 && cout == 32 && per_edge == 4; }
 
 // apply_direct_wide in multiply-adds (im2col_cost's units), where it has the widths, the features are the
 // sources' and the filters stay in L1 (32 KB): live * cin * cout at 0.4 each. Measured on DMCF's coarse-to-fine
 // lists (bench lattice, 15k rows, ~48 live corners and ~44 touched cells a row; 2 threads, AVX-512, min of 60
 // calls), against the im2col: 289 -> 15,129, 4 -> 32: 0.74 against 1.14 ms; 289 -> 3,969, 4 -> 16: 0.12
 // against 0.26; 1,089 -> 3,969, 8 -> 16: 0.20 against 0.36; but 3,969 -> 15,129, 8 -> 32 (64 KB of filters):
-// 1.74-1.76 against 1.80, and 1.90-1.95 against 1.86-1.95 with the channels in two groups of 4, each group
-// over a block of rows. The feature gradients of fine-to-coarse convolutions into 4 channels run here too
+// 1.74-1.76 against 1.80, or 1.90-1.95 with the channels in two groups of 4 each over a block of rows
+// (apply_by_cell takes it). The feature gradients of fine-to-coarse convolutions into 4 channels run here too
 // (the same pass over the inverted lists): 15k -> 289, 32 -> 4: 2.13-2.19 -> 1.68-1.73 ms for the backward;
 // 15k -> 1,089, 24 -> 4: 2.94-3.01 -> 2.52-2.61. Other targets keep the im2col (not measured there).
 template <typename T>
@@ -1055,23 +1135,45 @@ double wide_direct_cost(int64_t live, int cells, int cin, int cout, int per_edge
   return INFINITY;
 }
 
+// apply_by_cell in multiply-adds (im2col_cost's units), where it has the widths and the features are the
+// sources': live * cin * cout at 0.45 each. Measured on DMCF's lists (bench lattice, 2 threads, AVX-512, min
+// of 60 calls): 3,969 -> 15,129, 8 -> 32: 1.50-1.64 against 1.89 ms for the im2col; 1,089 -> 15,129, 8 -> 32:
+// 1.57 against 1.85. Not taken, where apply_direct_wide keeps each row's sums in registers: 4 -> 32 (1.16
+// against 0.77 ms), 8 -> 16 (1,089 -> 3,969: 0.33 against 0.21); nor 16 -> 32, whose cells' filters go in two
+// groups (2.86-2.91 against 2.89-2.95 for the im2col on 3,969 -> 15,129; 3.25-3.29 against 3.21-3.22 on
+// 15,129 -> 15,129).
+inline double by_cell_cost(int64_t live, int cin, int cout, int per_edge, FeatureMode mode) {
+#if defined(__AVX512F__)
+  if (mode == FeatureMode::Source && has_by_cell(cin, cout, per_edge)) return 0.45 * double(live) * cin * cout;
+#endif
+  return INFINITY;
+}
+
+template <typename T, typename Index>
+void apply_by_cell(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f, int cells,
+                   const T* filters, int cout, T* out, bool add) {
+  assert(has_by_cell(f.channels, cout, corners.per_edge));
+  apply_by_cell<8, 32, 4>(list, corners, f.src, cells, filters, out, add);
+}
+
 // apply_direct_wide at runtime widths (has_wide_direct's) with source features.
 template <typename T, typename Index>
 void apply_direct_wide(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const EdgeFeatures<T>& f,
                        const T* filters, int cout, T* out, bool add) {
+  assert(has_wide_direct(f.channels, cout, corners.per_edge));
   const auto with = [&](auto c, auto o) {
     constexpr int kC = decltype(c)::value, kOut = decltype(o)::value;
     if (corners.per_edge == 4) return apply_direct_wide<kC, kOut, 4>(list, corners, f.src, filters, out, add);
     apply_direct_wide<kC, kOut, 8>(list, corners, f.src, filters, out, add);
   };
-  using std::integral_constant;
-  using C4 = integral_constant<int, 4>;
-  using C8 = integral_constant<int, 8>;
-  using O16 = integral_constant<int, 16>;
-  using O24 = integral_constant<int, 24>;
-  using O32 = integral_constant<int, 32>;
-  if (f.channels == 4) return cout == 32 ? with(C4(), O32()) : cout == 24 ? with(C4(), O24()) : with(C4(), O16());
-  return cout == 32 ? with(C8(), O32()) : cout == 24 ? with(C8(), O24()) : with(C8(), O16());
+  const auto outputs = [&](auto c) {
+    using std::integral_constant;
+    if (cout == 32) return with(c, integral_constant<int, 32>());
+    if (cout == 24) return with(c, integral_constant<int, 24>());
+    with(c, integral_constant<int, 16>());
+  };
+  if (f.channels == 4) return outputs(std::integral_constant<int, 4>());
+  outputs(std::integral_constant<int, 8>());
 }
 
 }  // namespace detail
@@ -1110,9 +1212,12 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool direct = cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform);
   const bool wide_direct = !direct && detail::wide_direct_cost<T>(live, cells, C, cout, corners.per_edge, f.mode) <
                                     std::min(im2col, transform);
-  if (direct || wide_direct || transform < im2col) {
+  const bool by_cell =
+      !direct && detail::by_cell_cost(live, C, cout, corners.per_edge, f.mode) < std::min(im2col, transform);
+  if (direct || wide_direct || by_cell || transform < im2col) {
     if (check_values) detail::require_in_range(list, corners, cells, f.sources);
     if (wide_direct) return detail::apply_direct_wide(list, corners, f, filters, cout, out, write == Write::Add);
+    if (by_cell) return detail::apply_by_cell(list, corners, f, cells, filters, cout, out, write == Write::Add);
     clear();
     if (direct) return detail::apply_direct(list, corners, f, cells, filters, cout, out);
     return detail::transform_then_gather(list, corners, f, cells, filters, cout, out);

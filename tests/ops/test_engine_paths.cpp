@@ -1,6 +1,6 @@
 // The CPU engine picks, per call, between a dense im2col, a sparse per-cell im2col, transform-first
-// (every source times every kernel cell, then a gather along the edges) and, for narrow outputs, the direct
-// products of each corner. Cross-scale pairs in both
+// (every source times every kernel cell, then a gather along the edges) and the direct products of each
+// corner (narrow outputs; narrow inputs into wide outputs, by row or grouped by cell). Cross-scale pairs in both
 // directions and ascc with narrow and wide outputs drive the choice to each strategy; all must agree with
 // the naive reference, forward and gradients, in float64.
 #include <ATen/ATen.h>
@@ -90,6 +90,10 @@ TEST_CASE("engine strategies: ascc with narrow outputs (direct, transform-first)
   check_ascc(pos2, 0.06, {1, 8, 8}, 5, 16);  // a width the fill has no fixed-size loop for
   check_ascc(pos3, 0.25, {4, 4, 4}, 8, 3);
   check_ascc(pos3, 0.25, {4, 4, 4}, 4, 16);
+  // Feature gradients that add into the sources' part (ascc's backward): 4 -> 16 direct into wide outputs,
+  // 8 -> 32 grouped by cell.
+  check_ascc(pos2, 0.06, {1, 8, 8}, 16, 4);
+  check_ascc(pos2, 0.06, {1, 8, 8}, 32, 8);
 }
 
 TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions match the naive reference", "[ops]") {
@@ -113,6 +117,7 @@ TEST_CASE("engine strategies: coarse-to-fine and fine-to-coarse convolutions mat
   check_pair(coarse2, fine2, 0.3, {1, 8, 8}, 16, 16, 3);  // dense, the same
   const at::Tensor mid2 = random_points(700, 2);
   check_pair(fine2, mid2, 0.07, {1, 8, 8}, 4, 16);  // the direct products into wide outputs (32 KB of filters)
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 32);  // the corners grouped by cell
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3);
   check_pair(fine3, coarse3, 0.45, {3, 4, 4});
   check_pair(coarse3, fine3, 0.45, {3, 4, 4});
@@ -134,6 +139,11 @@ TEST_CASE("engine strategies in float32 (register tiles, cell masks, fill widths
   check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 16, 3, true);  // zero weights
   check_pair(mid2, fine2, 0.07, {1, 8, 8}, 32, 4, 0, true);
   check_pair(mid2, fine2, 0.07, {1, 8, 8}, 24, 4, 0, true);  // the gradient 4 -> 24 (DMCF's layer 1)
+  // 8 -> 32 (64 KB of filters): the corners grouped by cell, forward, with zero weights, and as the gradient
+  // of fine-to-coarse 32 -> 8.
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 32, 0, true);
+  check_pair(fine2, mid2, 0.07, {1, 8, 8}, 8, 32, 5, true);
+  check_pair(mid2, fine2, 0.07, {1, 8, 8}, 32, 8, 0, true);
   const at::Tensor fine3 = random_points(1500, 3), coarse3 = random_points(30, 3), mid3 = random_points(300, 3);
   check_pair(coarse3, fine3, 0.45, {3, 4, 4}, 8, 16, 0, true);     // 3D, 8 corners an edge
   check_pair(fine3, mid3, 0.16, {3, 4, 4}, 4, 16, 0, true);        // 3D, the direct products into wide outputs
@@ -143,7 +153,7 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
   // The engine checks these values itself when corners are given (in the im2col's fill as it reads them, before
   // the direct and transform-first products): corrupt the last edge, a middle one, or the last corner.
   at::manual_seed(68);
-  const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2);
+  const at::Tensor fine2 = random_points(3000, 2), coarse2 = random_points(40, 2), mid2 = random_points(700, 2);
   struct Case {
     const char* path;
     at::Tensor out, inp;
@@ -155,6 +165,8 @@ TEST_CASE("engine strategies: with given corners, each refuses a bad neighbour i
                                    {"dense im2col", coarse2, fine2, 0.3, 16, 16},
                                    {"dense im2col, a corner at a time (3 channels)", coarse2, fine2, 0.3, 3, 16},
                                    {"direct", fine2, fine2, 0.02, 3, 4},
+                                   {"direct into wide outputs", fine2, mid2, 0.07, 4, 16},
+                                   {"grouped by cell", fine2, mid2, 0.07, 8, 32},
                                    {"sparse im2col", fine2, fine2, 0.02, 16, 8}};
   for (const auto dtype : {at::kDouble, at::kFloat})
     for (const Case& c : cases) {
