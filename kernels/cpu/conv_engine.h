@@ -636,15 +636,26 @@ Block<T>& thread_block() {
   return block;
 }
 
-// The filters [k, cout] packed for bfloat16 dense products (pack_bf16_columns) when asked for, the build has
-// them and the tiles take cout columns; otherwise none, and apply() multiplies in T.
+// Whether the dense im2col multiplies in bfloat16 when asked to: the build has the products, T is float and
+// the tiles take cout columns.
+template <typename T>
+constexpr bool bf16_products([[maybe_unused]] bool asked, [[maybe_unused]] int cout) {
+#if defined(DMCF_BF16_GEMM)
+  return std::is_same_v<T, float> && asked && cout % Simd::kLanes == 0;
+#else
+  return false;
+#endif
+}
+
+// The filters [k, cout] packed for bfloat16 dense products (pack_bf16_columns) where bf16_products; otherwise
+// none, and apply() multiplies in T.
 template <typename T>
 std::vector<uint32_t> bf16_filters([[maybe_unused]] bool bf16, [[maybe_unused]] const T* filters,
                                    [[maybe_unused]] int64_t k, [[maybe_unused]] int cout) {
   std::vector<uint32_t> packed;
 #if defined(DMCF_BF16_GEMM)
   if constexpr (std::is_same_v<T, float>) {
-    if (bf16 && cout % Simd::kLanes == 0) {
+    if (bf16_products<T>(bf16, cout)) {
       packed.resize(bf16_words(k) * cout);
       pack_bf16_columns(k, cout, filters, packed.data());
     }
@@ -1212,8 +1223,9 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool direct = cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform);
   const bool wide_direct = !direct && detail::wide_direct_cost<T>(live, cells, C, cout, corners.per_edge, f.mode) <
                                     std::min(im2col, transform);
-  const bool by_cell =
-      !direct && detail::by_cell_cost(live, C, cout, corners.per_edge, f.mode) < std::min(im2col, transform);
+  // (Not against bfloat16 products: 3,969 -> 15k, 8 -> 32 took 1.51-1.66 ms grouped by cell, 1.31-1.32 so.)
+  const bool by_cell = !direct && !detail::bf16_products<T>(bf16, cout) &&
+                       detail::by_cell_cost(live, C, cout, corners.per_edge, f.mode) < std::min(im2col, transform);
   if (direct || wide_direct || by_cell || transform < im2col) {
     if (check_values) detail::require_in_range(list, corners, cells, f.sources);
     if (wide_direct) return detail::apply_direct_wide(list, corners, f, filters, cout, out, write == Write::Add);
