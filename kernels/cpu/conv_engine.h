@@ -1223,8 +1223,9 @@ void apply(const EdgeList<Index>& list, const EdgeCorners<T>& corners, const Edg
   const bool direct = cout < 8 && detail::direct_cost(live, C, cout) < std::min(im2col, transform);
   const bool wide_direct = !direct && detail::wide_direct_cost<T>(live, cells, C, cout, corners.per_edge, f.mode) <
                                     std::min(im2col, transform);
-  // (Not against bfloat16 products: 3,969 -> 15k, 8 -> 32 took 1.51-1.66 ms grouped by cell, 1.31-1.32 so.)
-  const bool by_cell = !direct && !detail::bf16_products<T>(bf16, cout) &&
+  // (Not against bfloat16 products: 3,969 -> 15k, 8 -> 32 took 1.51-1.66 ms grouped by cell, 1.31-1.32 so. Its
+  // 32-bit corner counts hold any list whose corners do: int64 counts ran 1-2% slower.)
+  const bool by_cell = !direct && !detail::bf16_products<T>(bf16, cout) && corners.size <= INT32_MAX &&
                        detail::by_cell_cost(live, C, cout, corners.per_edge, f.mode) < std::min(im2col, transform);
   if (direct || wide_direct || by_cell || transform < im2col) {
     if (check_values) detail::require_in_range(list, corners, cells, f.sources);
