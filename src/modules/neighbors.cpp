@@ -103,6 +103,12 @@ void drop_coincident_rows(const NeighborList& list, NeighborList& out) {
   });
 }
 
+// The ATen form of counting per row, for lists the raw loops do not take: how many edges that `mask` marks come
+// before each of `splits` (the exclusive prefix sum of mask, read at those row starts).
+at::Tensor marked_before(const at::Tensor& mask, const at::Tensor& splits) {
+  return at::cat({at::zeros({1}, splits.options()), mask.cumsum(0)}).index_select(0, splits);
+}
+
 }  // namespace
 
 at::Tensor window_importance(const at::Tensor& squared_distances, double radius, Window window) {
@@ -150,9 +156,7 @@ NeighborList without_coincident(const NeighborList& list, double radius, Window 
     const at::Tensor keep = list.squared_distances != 0;
     out.index = list.index.masked_select(keep);
     out.squared_distances = list.squared_distances.masked_select(keep);
-    // Kept edges before each row start: the exclusive prefix sum of keep, read at the old row splits.
-    const at::Tensor kept_before = at::cat({at::zeros({1}, list.row_splits.options()), keep.cumsum(0)});
-    out.row_splits = kept_before.index_select(0, list.row_splits);
+    out.row_splits = marked_before(keep, list.row_splits);
   }
   out.importance = window_importance(out.squared_distances, radius, window);
   return out;
@@ -164,11 +168,10 @@ at::Tensor count_sources_below(const NeighborList& list, int64_t rows, int64_t l
                                 std::to_string(list.row_splits.numel() - 1) + " (the list's rows), got " +
                                 std::to_string(rows));
   if (!raw_rows_fit(list)) {
-    // Edges with a source below limit before each of the first rows + 1 row starts (prefix sums), differenced.
+    // Edges with a source below limit before each of the first rows + 1 row starts, differenced.
     const at::Tensor splits = list.row_splits.slice(0, 0, rows + 1);
     const at::Tensor edges = list.index.slice(0, 0, splits[rows].item<int64_t>());
-    const at::Tensor before =
-        at::cat({at::zeros({1}, splits.options()), (edges < limit).cumsum(0)}).index_select(0, splits);
+    const at::Tensor before = marked_before(edges < limit, splits);
     return before.slice(0, 1) - before.slice(0, 0, rows);
   }
   at::Tensor counts = at::empty({rows}, list.row_splits.options());

@@ -124,6 +124,12 @@ TEST_CASE("without_coincident: filtering the list with self edges equals the sea
       CHECK(got.index.scalar_type() == all.index.scalar_type());
       CHECK(at::equal(got.index, want.index));
       CHECK(at::equal(got.row_splits, want.row_splits));
+      // A strided index: the ATen form instead of the raw loops.
+      dmcf::NeighborList strided = all;
+      strided.index = at::stack({all.index, all.index}, 1).select(1, 0);
+      const dmcf::NeighborList aten = dmcf::without_coincident(strided, radius, dmcf::Window::Peak);
+      CHECK(at::equal(aten.index, want.index));
+      CHECK(at::equal(aten.row_splits, want.row_splits));
       CHECK(at::equal(got.squared_distances, want.squared_distances));
       if (wide)  // in double from double distances, against the search's float
         CHECK(at::allclose(got.importance.to(at::kFloat), want.importance, 0, 1e-6));
@@ -155,6 +161,11 @@ TEST_CASE("count_sources_below: per row, the edges whose source index is below t
     REQUIRE(got.scalar_type() == at::kLong);
     CHECK(at::equal(got, want));
   }
+  // A strided index: the ATen form instead of the raw loop.
+  dmcf::NeighborList strided = list;
+  strided.index = at::stack({list.index, list.index}, 1).select(1, 0);
+  REQUIRE(!strided.index.is_contiguous());
+  CHECK(at::equal(dmcf::count_sources_below(strided, rows, limit), want));
   CHECK(dmcf::count_sources_below(list, 0, limit).numel() == 0);
   CHECK_THROWS_WITH(dmcf::count_sources_below(list, 3001, limit), Catch::Contains("rows: expected 0 to 3000"));
 }
