@@ -1,5 +1,5 @@
 # DMCF on Liquid3d: the reference model (shared/reference/dmcf.md 2; 275,084 parameters), the architecture
-# of the published checkpoint in shared/data/external/dmcf/Liquid3d.
+# of the published checkpoint (tests/data/external/dmcf/Liquid3d).
 model:
   name: dmcf
   dim: 3

@@ -11,6 +11,7 @@ function(dmcf_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    DMCF_EXTERNAL_DIR="${PROJECT_SOURCE_DIR}/tests/data/external"
     DMCF_OPS_LIBRARY="$<TARGET_FILE:dmcf_ops>")
   catch_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
 endfunction()

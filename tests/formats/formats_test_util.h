@@ -41,12 +41,8 @@ class TempDir {
   fs::path path_;
 };
 
-// The read-only external samples (shared/data/external beside the repository).
-inline std::string external(const std::string& rel) {
-  return std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/" + rel;
-}
-
-inline bool have_external() { return fs::exists(external("PROVENANCE.md")); }
+// The real files written by other projects (tests/data/external, PROVENANCE.md there).
+inline std::string external(const std::string& rel) { return std::string(DMCF_EXTERNAL_DIR) + "/" + rel; }
 
 inline std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

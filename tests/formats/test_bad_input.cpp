@@ -77,7 +77,6 @@ TEST_CASE("a flipped byte is a CRC mismatch with file, record index and byte off
 }
 
 TEST_CASE("a tf.train.Example record is refused as not GNS", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   TempDir dir;
   gns_dir(dir.str(), 3, {});
   fs::copy_file(external("tfrecord/sketchy_example_data.tfrecords"), dir / "train.tfrecord",

@@ -28,7 +28,6 @@ Run run(const std::string& args) {
 }  // namespace
 
 TEST_CASE("dmcf inspect --json describes the canyon and LagrangeBench samples", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   Run r = run("inspect " + external("dmcf/canyon.msgpack.zst") + " --json");
   REQUIRE(r.code == 0);
   CHECK(r.err.empty());  // no progress line: stderr is not a terminal

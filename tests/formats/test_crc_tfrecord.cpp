@@ -81,7 +81,6 @@ TEST_CASE("a GZIP-wrapped TFRecord reads like the plain file", "[data]") {
 }
 
 TEST_CASE("the real TensorFlow TFRecords: framing and CRCs verify, plain and GZIP", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   struct Sample {
     const char* file;
     int records;

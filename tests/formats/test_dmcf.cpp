@@ -38,7 +38,6 @@ void pack_raw(msgpack::packer<msgpack::sbuffer>& p, const std::string& dtype, co
 }  // namespace
 
 TEST_CASE("the real canyon.msgpack.zst: 13 frames, 1280 fluid and 185,447 boundary particles", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   const auto trajs = read_dmcf_file(external("dmcf/canyon.msgpack.zst"));
   REQUIRE(trajs.size() == 1);
   const Trajectory& t = trajs[0];
@@ -122,7 +121,6 @@ TEST_CASE("DMCF writing puts box and box_normals in the first frame only", "[dat
 }
 
 TEST_CASE("DMCF -> HDF5 -> DMCF preserves every bit of canyon", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   TempDir dir;
   fs::create_directories(dir / "dmcf/train");
   fs::copy_file(external("dmcf/canyon.msgpack.zst"), dir / "dmcf/train/canyon.msgpack.zst");

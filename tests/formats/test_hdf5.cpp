@@ -7,7 +7,6 @@ using namespace dmcf::data;
 using namespace dmcf::data::test;
 
 TEST_CASE("the real LagrangeBench files read as they are", "[data]") {
-  if (!have_external()) FAIL("shared/data/external is missing");
   const DataSet ds = open_dataset(external("lagrangebench"));
   CHECK(ds.format == Format::hdf5);
   REQUIRE(ds.splits.size() == 3);

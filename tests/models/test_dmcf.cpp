@@ -142,10 +142,10 @@ TEST_CASE("DMCF: fluid neighbour counts for the loss include the particle itself
   CHECK(at::equal(model->forward(x, v, at::tensor({0.0f, -9.81f}), b, n).fluid_neighbors, want));
 }
 
-// The published Liquid3d checkpoint (shared/data/external/dmcf/Liquid3d, PROVENANCE.md).
+// The published Liquid3d checkpoint (tests/data/external/dmcf/Liquid3d, PROVENANCE.md there).
 namespace {
 
-const std::string kLiquid3d = std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/dmcf/Liquid3d/ckpt";
+const std::string kLiquid3d = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/Liquid3d/ckpt";
 
 }  // namespace
 
@@ -340,7 +340,7 @@ TEST_CASE("dmcf init and dmcf import-tf write model files", "[train]") {
   CHECK(at::equal(ka, dmcf::load_model(b).model->named_parameters()["conv2_1to0.kernel"]));
   CHECK(!at::equal(ka, dmcf::load_model(c).model->named_parameters()["conv2_1to0.kernel"]));
 
-  const std::string ckpt = std::string(DMCF_SOURCE_DIR) + "/../shared/data/external/dmcf/Liquid3d";
+  const std::string ckpt = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/Liquid3d";
   const std::string out = temp_path("dmcf-liquid3d.pt");
   const auto [code, text] = run_dmcf("import-tf --checkpoint " + ckpt + " --config " + cfg + "liquid3d.yaml --out " + out);
   CHECK(code == 0);
