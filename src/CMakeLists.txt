@@ -11,9 +11,9 @@ add_library(dmcf_core STATIC
   models/model_file.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dmcf_core PUBLIC dmcf_ops dmcf_config PRIVATE dmcf_data dmcf_warnings OpenMP::OpenMP_CXX)
+target_link_libraries(dmcf_core PUBLIC dmcf_ops dmcf_config PRIVATE dmcf_data dmcf_output dmcf_warnings OpenMP::OpenMP_CXX)
 
-foreach(dir config runtime data sph scene metrics render export train eval)
+foreach(dir output config runtime data sph scene metrics render export train eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

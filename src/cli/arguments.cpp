@@ -184,4 +184,9 @@ int ArgParser::fail(const std::string& message, std::ostream& err) const {
   return 2;
 }
 
+const char* const kOverwriteHelp =
+    "  --overwrite         replace an existing output whole (without it an existing output is refused)\n";
+
+void add_overwrite_flag(ArgParser& p, bool& overwrite) { p.flag("--overwrite", &overwrite); }
+
 }  // namespace dmcf::cli

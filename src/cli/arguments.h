@@ -94,4 +94,8 @@ class ArgParser {
   std::vector<Positional> positionals_;
 };
 
+// --overwrite: every command that writes an output refuses an existing one without it (output::check_target).
+void add_overwrite_flag(ArgParser& p, bool& overwrite);
+extern const char* const kOverwriteHelp;  // its usage line
+
 }  // namespace dmcf::cli

@@ -12,8 +12,10 @@ namespace {
 
 const char* const kUsage =
     "usage: dmcf convert SRC DST [--to gns|dmcf|hdf5] [--wall-layers N] [--wall-spacing S] [--normal-sigma S]\n"
-    "  SRC: any data set `dmcf inspect` reads. DST: a directory that does not exist yet or is empty;\n"
-    "  it appears only once the whole conversion succeeded. --to defaults to hdf5.\n"
+    "                    [--overwrite]\n"
+    "  SRC: any data set `dmcf inspect` reads. DST: a directory that does not exist yet or is empty (or any\n"
+    "  existing one with --overwrite, which replaces it whole); it appears only once the whole conversion\n"
+    "  succeeded. --to defaults to hdf5.\n"
     "  For --to dmcf: static non-fluid particles become boundary samples with normals estimated with a\n"
     "  Gaussian of width --normal-sigma (default: half a cell of a 65-cell grid over the domain), and\n"
     "  trajectories without boundary samples get --wall-layers lattice layers at --wall-spacing outside\n"
@@ -34,13 +36,15 @@ int cmd_convert(const Args& args) {
   p.custom("--wall-layers", [&](const std::string& v) { walls().layers = to_integer<int>(v, 0); });
   p.custom("--wall-spacing", [&](const std::string& v) { walls().spacing = to_real(v, 0, true); });
   p.real("--normal-sigma", &options.normal_sigma, 0);
+  bool overwrite = false;
+  add_overwrite_flag(p, overwrite);
   if (const auto code = p.parse(args)) return *code;
   const data::Format format = data::format_from_name(to);
   const data::DataSet src = data::open_dataset(src_path);
   data::Progress progress(data::Progress::stderr_is_terminal());
   data::convert_dataset(src, dst_path, format, [&](const std::string& split, std::uint64_t d, std::uint64_t t) {
     progress.update(split, d, t);
-  }, options);
+  }, options, overwrite);
   progress.finish();
   return 0;
 }

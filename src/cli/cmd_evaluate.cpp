@@ -46,6 +46,7 @@ int cmd_evaluate(const Args& args) {
   o.data = f.data;
   o.split = f.split;
   o.out = f.out;
+  o.overwrite = f.overwrite;
   o.rollout = f.rollout;
   o.rollout.progress = data::Progress::stderr_is_terminal();
   eval::evaluate(o);

@@ -17,10 +17,11 @@ namespace dmcf::cli {
 namespace {
 
 const char* const kUsage =
-    "usage: dmcf generate --config FILE --out DIR [--seed S] [--format hdf5|gns|dmcf]\n"
+    "usage: dmcf generate --config FILE --out DIR [--seed S] [--format hdf5|gns|dmcf] [--overwrite]\n"
     "  Simulates every scene of FILE (configs/data/*.yaml) with the WCSPH solver and writes the data set\n"
-    "  into DIR, which must not exist or be empty; it appears only once everything succeeded. --seed\n"
-    "  overrides the config's seed (same config and seed: bit-identical output). --format defaults to hdf5.\n"
+    "  into DIR, which must not exist or be empty (--overwrite replaces it whole); it appears only once\n"
+    "  everything succeeded. --seed overrides the config's seed (same config and seed: bit-identical\n"
+    "  output). --format defaults to hdf5.\n"
     "  Scenes that fail the diagnostics are discarded, logged on stderr and re-seeded.\n";
 
 std::string clock_text(double s) {
@@ -75,6 +76,7 @@ int cmd_generate(const Args& args) {
   p.value("--config", &config).required().value("--out", &out).required();
   p.custom("--seed", [&](const std::string& v) { options.seed = to_integer<std::uint64_t>(v, 0); });
   p.choice("--format", &format, {"hdf5", "gns", "dmcf"});
+  add_overwrite_flag(p, options.overwrite);
   if (const auto code = p.parse(args)) return *code;
   options.format = data::format_from_name(format);
   const sph::GeneratorConfig cfg = sph::load_config(config);

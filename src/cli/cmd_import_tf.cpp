@@ -8,15 +8,20 @@
 #include "cli/commands.h"
 #include "models/model_file.h"
 #include "models/tf_checkpoint.h"
+#include "output/output.h"
 
 namespace dmcf::cli {
 
 int cmd_import_tf(const Args& args) {
-  const char* usage = "usage: dmcf import-tf --checkpoint DIR --config C --out M\n";
+  const std::string usage =
+      std::string("usage: dmcf import-tf --checkpoint DIR --config C --out M [--overwrite]\n") + kOverwriteHelp;
   std::string dir, config, out;
+  bool overwrite = false;
   ArgParser p("dmcf import-tf", usage);
   p.value("--checkpoint", &dir).required().value("--config", &config).required().value("--out", &out).required();
+  add_overwrite_flag(p, overwrite);
   if (const auto code = p.parse(args)) return *code;
+  output::check_target(out, overwrite);
   const config::Config c = config::load_config(config);
   ModelPtr model = build_model(c);
   auto* dmcf_model = dynamic_cast<DmcfImpl*>(model.get());

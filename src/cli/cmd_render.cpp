@@ -5,6 +5,7 @@
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "output/output.h"
 #include "render/render.h"
 
 namespace dmcf::cli {
@@ -13,7 +14,7 @@ namespace {
 
 const char* const kUsage =
     "usage: dmcf render --rollout R.h5 [--trajectory I] [--out FILE.gif|.mp4|.png] [--size WxH] [--fps F]\n"
-    "                   [--every K] [--max-frames M] [--frame T] [--speed-max V] [--radius R]\n"
+    "                   [--every K] [--max-frames M] [--frame T] [--speed-max V] [--radius R] [--overwrite]\n"
     "  --rollout R.h5    a rollout file of `dmcf rollout`\n"
     "  --trajectory I    which trajectory (group %05d), default 0\n"
     "  --out FILE        .gif: looping animation; .mp4: H.264 video; .png: one frame; default R.gif beside R.h5\n"
@@ -24,6 +25,7 @@ const char* const kUsage =
     "  --frame T         the frame of a PNG (only with .png), default the last\n"
     "  --speed-max V     top of the speed colour scale, default the largest fluid speed of the ground truth\n"
     "  --radius R        particle radius in world units, default half the median particle spacing\n"
+    "  --overwrite       replace an existing FILE (without it an existing one is refused)\n"
     "Particles are coloured by speed |x_t - x_(t-1)| / dt; non-fluid particles and walls are grey. 3D rollouts\n"
     "are projected onto the x-y plane (y up), drawn back to front by z.\n";
 
@@ -44,8 +46,11 @@ int cmd_render(const Args& args) {
   p.value("--out", &o.out_path).custom("--size", [&](const std::string& v) { parse_size(v, o); });
   p.real("--fps", &o.fps, 0, true).integer("--every", &o.every, 1).integer("--max-frames", &o.max_frames, 1);
   p.integer("--frame", &o.frame, 0L).real("--speed-max", &o.speed_max, 0, true).real("--radius", &o.radius, 0, true);
+  bool overwrite = false;
+  add_overwrite_flag(p, overwrite);
   if (const auto code = p.parse(args)) return *code;
   if (o.out_path.empty()) o.out_path = std::filesystem::path(o.rollout_path).replace_extension(".gif").string();
+  output::check_target(o.out_path, overwrite);
   o.progress = true;
   const render::RenderResult r = render::render_rollout(o);
   std::printf("%s: %zu frame%s, %dx%d, speed scale 0..%g\n", o.out_path.c_str(), r.frames.size(),

@@ -7,6 +7,7 @@
 #include "cli/common_flags.h"
 #include "data/progress.h"
 #include "eval/rollout.h"
+#include "output/output.h"
 #include "runtime/compute.h"
 
 namespace dmcf::cli {
@@ -25,14 +26,15 @@ int cmd_rollout(const Args& args) {
   p.value("--model", &model).required();
   add_common_flags(p, f);
   if (const auto code = p.parse(args)) return *code;
+  output::check_target(f.out, f.overwrite);
   configure_compute(f.threads, f.precision);
 
   const eval::NamedModel m = eval::load_any_model(model);
-  const auto scenes = eval::load_scenes(f.data, f.split, m.model->dim(), f.rollout.gravity);
-  for (const auto& s : scenes) scene::check_compatible(*m.model, s, m.file);
+  const auto scenes = eval::load_scenes(f.data, f.split, eval::scene_options(m, f.rollout));
+  eval::check_scenes(*m.model, m.file, scenes);
   f.rollout.progress = data::Progress::stderr_is_terminal();
   const auto rollouts = eval::rollout(*m.model, scenes, f.rollout, m.file);
-  eval::write_into_directory(f.out, [&](const std::filesystem::path& tmp) {
+  output::write_directory(f.out, [&](const std::filesystem::path& tmp) {
     eval::write_rollout_file((tmp / "rollout.h5").string(), rollouts, scenes[0].dt, scenes[0].dim, m.file);
   });
   int64_t frames = 0;

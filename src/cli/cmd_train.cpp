@@ -1,11 +1,13 @@
 // `dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume] [--threads N]`.
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/progress.h"
+#include "output/output.h"
 #include "runtime/compute.h"
 #include "train/trainer.h"
 
@@ -13,9 +15,11 @@ namespace dmcf::cli {
 
 int cmd_train(const Args& args) {
   const char* usage =
-      "usage: dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume] [--threads N]\n"
+      "usage: dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume | --overwrite]\n"
+      "                  [--threads N]\n"
       "  trains the config's model on its data (data.path, or --data) into RUN (default runs/<config name>):\n"
-      "  RUN/config.yaml (the effective config), RUN/metrics.csv, RUN/checkpoints/, RUN/model\n"
+      "  RUN/config.yaml (the effective config), RUN/metrics.csv, RUN/checkpoints/, RUN/model. An existing RUN\n"
+      "  is continued from its last checkpoint with --resume, replaced with --overwrite, and refused otherwise.\n"
       "  data parallel with WORLD_SIZE > 1 (RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT; DMCF_DIST_TIMEOUT\n"
       "  seconds, default 60): start it as scripts/launch.sh --nproc N -- dmcf train ...\n";
   std::string config, data, out;
@@ -28,8 +32,11 @@ int cmd_train(const Args& args) {
     threads = std::atoi(omp);
   ArgParser p("dmcf train", usage);
   p.value("--config", &config).required().value("--data", &data).value("--out", &out).repeated("--set", &overrides);
+  bool overwrite = false;
   p.flag("--resume", &run.resume).integer("--threads", &threads, 1);
+  add_overwrite_flag(p, overwrite);
   if (const auto code = p.parse(args)) return *code;
+  if (run.resume && overwrite) return p.fail("--resume and --overwrite exclude each other");
   if (!data.empty()) {  // a single-quoted YAML scalar takes any path
     std::string quoted = "'";
     for (char ch : data) quoted += ch == '\'' ? std::string("''") : std::string(1, ch);
@@ -37,6 +44,16 @@ int cmd_train(const Args& args) {
   }
   const config::Config c = config::load_config(config, overrides);
   run.out = out.empty() ? "runs/" + std::filesystem::path(config).stem().string() : out;
+  if (!run.resume && run.dist.rank == 0) {  // rank 0 alone writes the run directory
+    if (overwrite) {
+      std::filesystem::remove_all(run.out);
+    } else {
+      if (std::filesystem::is_directory(run.out + "/checkpoints"))
+        throw std::runtime_error(run.out + ": holds an earlier run (pass --resume to continue it, or --overwrite "
+                                 "to replace it)");
+      output::check_target(run.out, false);
+    }
+  }
   run.progress = data::Progress::stderr_is_terminal();
   configure_compute(threads);
   return train::train(c, run);

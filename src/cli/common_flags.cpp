@@ -4,10 +4,13 @@ namespace dmcf::cli {
 
 const char* const kCommonFlagsHelp =
     "  --data DIR          the data set (GNS, DMCF or HDF5)\n"
-    "  --split S           the split to roll out (default test)\n"
+    "  --split S           the split to roll out (default test; a single data file is its own split)\n"
+    "  --overwrite         replace an existing --out whole (without it an existing one is refused)\n"
     "  --steps K           steps per trajectory (default: every remaining frame)\n"
     "  --trajectories I,J  indices within the split (default: all)\n"
-    "  --gravity gx,gy[,gz]  replaces the data's gravity\n"
+    "  --gravity gx,gy[,gz]  replaces the data's gravity (data without gravity get the model's config's)\n"
+    "  --dt S              replaces the data's time step (data without one get the model's; a time step\n"
+    "                      other than the model's is a warning)\n"
     "  --noise P           input position noise: Gaussian, std P % of the particle radius (model radius / 2),\n"
     "                      one offset per particle over all input frames (paper Table 9)\n"
     "  --subsample F       keep a random fraction F of the fluid particles, kernels scaled by (1/F)^(1/dim)\n"
@@ -20,6 +23,7 @@ const char* const kCommonFlagsHelp =
 void add_common_flags(ArgParser& p, CommonFlags& f) {
   eval::RolloutOptions& r = f.rollout;
   p.value("--data", &f.data).required().value("--split", &f.split).value("--out", &f.out).required();
+  add_overwrite_flag(p, f.overwrite);
   p.integer("--steps", &r.steps, int64_t(1));
   p.custom("--trajectories", [&r](const std::string& v) {
     r.trajectories.clear();
@@ -31,6 +35,7 @@ void add_common_flags(ArgParser& p, CommonFlags& f) {
     for (const auto& part : split_list(v)) r.gravity.push_back(to_real(part));
     if (r.gravity.size() != 2 && r.gravity.size() != 3) throw BadValue("gx,gy or gx,gy,gz");
   });
+  p.real("--dt", &r.dt, 0, true);
   p.real("--noise", &r.noise_percent, 0);
   p.custom("--subsample", [&r](const std::string& v) {
     r.subsample = to_real(v);

@@ -9,14 +9,15 @@
 namespace dmcf::cli {
 
 struct CommonFlags {
-  std::string data, split = "test", out;
+  std::string data, split, out;  // split: empty for load_scenes' default
+  bool overwrite = false;
   eval::RolloutOptions rollout;
   int threads = 0;  // 0: one per core
   std::string precision = "float32";  // of the convolutions' dense products (configure_compute)
 };
 
-// --data, --split, --out (--data and --out required), --steps, --trajectories, --gravity, --noise,
-// --subsample, --seed, --threads, --precision.
+// --data, --split, --out (--data and --out required), --overwrite, --steps, --trajectories, --gravity,
+// --noise, --subsample, --seed, --threads, --precision.
 void add_common_flags(ArgParser& p, CommonFlags& f);
 
 // --precision float32|bfloat16 (configure_compute's), also for `dmcf bench`.

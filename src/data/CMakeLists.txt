@@ -24,6 +24,6 @@ target_include_directories(dmcf_data PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(dmcf_data SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dmcf_data
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE dmcf_warnings ${HDF5_C_LIBRARIES} ZLIB::ZLIB ${ZSTD_LIBRARY})
+  PRIVATE dmcf_output dmcf_warnings ${HDF5_C_LIBRARIES} ZLIB::ZLIB ${ZSTD_LIBRARY})
 # msgpack-c is used header-only and without Boost.
 target_compile_definitions(dmcf_data PRIVATE MSGPACK_NO_BOOST)

@@ -1,7 +1,5 @@
 #include "data/dataset.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -10,6 +8,7 @@
 #include <stdexcept>
 
 #include "data/formats.h"
+#include "output/output.h"
 
 namespace fs = std::filesystem;
 
@@ -305,15 +304,13 @@ std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir
 }
 
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress,
-                     const WriteOptions& options) {
-  fs::path out = fs::path(dst).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();  // "out/" names the directory "out"
-  if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
-    throw std::runtime_error(dst + ": exists and is not an empty directory; refusing to overwrite it");
-  if (out.empty()) throw std::runtime_error("convert: the destination path is empty");
-  if (fs::weakly_canonical(out) == fs::weakly_canonical(fs::path(src.path)))
-    throw std::runtime_error(dst + ": is the source itself");
-  write_directory_atomically(out, [&](const fs::path& tmp) {
+                     const WriteOptions& options, bool overwrite) {
+  if (dst.empty()) throw std::runtime_error("convert: the destination path is empty");
+  const fs::path out = fs::weakly_canonical(fs::absolute(dst)), source = fs::weakly_canonical(fs::absolute(src.path));
+  if (out == source || std::mismatch(out.begin(), out.end(), source.begin(), source.end()).first == out.end())
+    throw std::runtime_error(dst + ": is or holds the source itself");
+  output::check_target(dst, overwrite);
+  output::write_directory(dst, [&](const fs::path& tmp) {
     WriteOptions resolved = options;
     if (!resolved.walls && src.format == Format::gns && !periodic(src.metadata)) resolved.walls = WallSampling{};
     auto writer = make_writer(to, tmp.string(), src.metadata, resolved);
@@ -329,21 +326,6 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
     }
     writer->finish();
   });
-}
-
-void write_directory_atomically(const fs::path& out, const std::function<void(const fs::path& tmp)>& fill) {
-  const fs::path tmp = out.string() + ".partial-" + std::to_string(::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
-    fill(tmp);
-    if (fs::exists(out)) fs::remove(out);
-    fs::rename(tmp, out);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
 }
 
 SplitSummary summarize(const DataSet& ds, const Split& split, const ProgressFn& progress) {

@@ -86,16 +86,11 @@ std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir
 // Called with (bytes done, bytes total) of the split being read.
 using ProgressFn = std::function<void(const std::string& split, std::uint64_t done, std::uint64_t total)>;
 
-// Runs fill(tmp) on a new temporary sibling directory of `out` and renames it to `out` (replacing an empty
-// directory there) only when fill returns; when it throws, the temporary directory is removed and the
-// exception propagates. A failed write so leaves no partial output.
-void write_directory_atomically(const std::filesystem::path& out,
-                                const std::function<void(const std::filesystem::path& tmp)>& fill);
-
-// Converts a whole data set into directory `dst`. Everything is written into a temporary sibling directory that
-// replaces dst (which must not exist or be empty) only when all of it succeeded.
+// Converts a whole data set into directory `dst` (output::write_directory: complete or not at all). An
+// existing dst that is not an empty directory is refused unless `overwrite`; one that is or holds the source
+// always is.
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {},
-                     const WriteOptions& options = {});
+                     const WriteOptions& options = {}, bool overwrite = false);
 
 // Per-split summary for `dmcf inspect`.
 struct TypeCount {

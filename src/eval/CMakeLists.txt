@@ -8,4 +8,4 @@ add_library(dmcf_eval STATIC
 target_include_directories(dmcf_eval SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dmcf_eval
   PUBLIC dmcf_scene dmcf_core dmcf_data ${TORCH_LIBRARIES}
-  PRIVATE dmcf_metrics dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})
+  PRIVATE dmcf_metrics dmcf_output dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})

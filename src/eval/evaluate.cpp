@@ -17,6 +17,7 @@
 
 #include "data/dataset.h"
 #include "metrics/metrics.h"
+#include "output/output.h"
 #include "render/render.h"
 
 namespace fs = std::filesystem;
@@ -219,10 +220,13 @@ void evaluate(const EvaluateOptions& o) {
                                 std::to_string(o.labels.size()));
   if (o.metrics.emd_every < 1 || o.metrics.sinkhorn_every < 1 || o.metrics.sinkhorn_particles < 1)
     throw std::invalid_argument("--emd-every, --sinkhorn-every and --sinkhorn-particles must be >= 1");
+  output::check_target(o.out, o.overwrite);
 
+  std::vector<NamedModel> named;
   std::vector<ModelRun> runs;
   for (std::size_t k = 0; k < o.models.size(); ++k) {
-    NamedModel nm = load_any_model(o.models[k]);
+    named.push_back(load_any_model(o.models[k]));
+    const NamedModel& nm = named.back();
     runs.push_back({o.labels.empty() ? default_label(nm.path) : o.labels[k], nm.file, nm.model, {}, {}, 0, 0, 0});
   }
   std::set<std::string> seen;
@@ -233,11 +237,19 @@ void evaluate(const EvaluateOptions& o) {
       throw std::invalid_argument("--label: two models are labelled '" + run.label + "' (give distinct --label names)");
   }
 
-  // Scenes as each model's dimension reads them (one read per dimension).
+  // Scenes as each model's dimension reads them (one read per dimension; the first model of that dimension
+  // stands in for a time step and gravity the data lacks).
   std::map<int, std::vector<scene::Scene>> scenes;
   const auto scenes_for = [&](int dim) -> const std::vector<scene::Scene>& {
     auto it = scenes.find(dim);
-    if (it == scenes.end()) it = scenes.emplace(dim, load_scenes(o.data, o.split, dim, o.rollout.gravity)).first;
+    if (it == scenes.end()) {
+      const auto first = std::find_if(named.begin(), named.end(), [&](const auto& m) { return m.model->dim() == dim; });
+      scene::SceneOptions so;
+      if (first != named.end()) so = scene_options(*first, o.rollout);
+      so.dim = dim;
+      so.replace_dt = o.rollout.dt;
+      it = scenes.emplace(dim, load_scenes(o.data, o.split, so)).first;
+    }
     return it->second;
   };
   MetricOptions mo = o.metrics;
@@ -253,7 +265,7 @@ void evaluate(const EvaluateOptions& o) {
   for (const auto& run : runs) {
     const auto& ss = scenes_for(run.model->dim());
     check_options(ro, ss);
-    for (const auto& s : ss) scene::check_compatible(*run.model, s, run.file);
+    check_scenes(*run.model, run.file, ss);
     // Metrics need the ground truth of every rollout frame.
     for (std::size_t k = 0; k < ss.size(); ++k) {
       const auto& s = ss[k];
@@ -266,7 +278,7 @@ void evaluate(const EvaluateOptions& o) {
     }
   }
 
-  write_into_directory(o.out, [&](const fs::path& tmp) {
+  output::write_directory(o.out, [&](const fs::path& tmp) {
     for (auto& run : runs) {
       const auto& ss = scenes_for(run.model->dim());
       auto start = std::chrono::steady_clock::now();
@@ -321,9 +333,10 @@ void evaluate(const EvaluateOptions& o) {
                            {"rollout_ms_per_frame", run.predicted_frames ? 1e3 * run.rollout_s / double(run.predicted_frames) : kNaN}};
     }
     const auto& s0 = scenes_for(runs[0].model->dim());
+    const std::string split = s0[0].name.substr(0, s0[0].name.rfind('/'));  // scenes are named "split/00003"
     const nlohmann::json method = {
         {"data", o.data},
-        {"split", o.split},
+        {"split", split},
         {"trajectories", runs[0].frames.size()},
         {"averages", "per trajectory: mean over the predicted frames 1..T-1 (frame 0 is the ground truth); overall: "
                      "mean over trajectories; null where a prediction became non-finite"},
@@ -351,7 +364,7 @@ void evaluate(const EvaluateOptions& o) {
                   "\n%s, split %s, %zu trajectories. Per trajectory the mean over the predicted frames, then over "
                   "trajectories. EMD %s; Sinkhorn every %lld-th frame (and the last) on at most %lld particles; "
                   "max density with r0 = %g.\n",
-                  o.data.c_str(), o.split.c_str(), runs[0].frames.size(), emd_exact ? "exact" : "partly approximate",
+                  o.data.c_str(), split.c_str(), runs[0].frames.size(), emd_exact ? "exact" : "partly approximate",
                   static_cast<long long>(mo.sinkhorn_every), static_cast<long long>(mo.sinkhorn_particles), mo.r0);
     write_text(tmp / "results.md", md + note);
     write_csv(tmp / "metrics.csv", runs);

@@ -42,13 +42,14 @@ struct EvaluateOptions {
   std::vector<std::string> models;  // model files or exported TorchScript files
   std::vector<std::string> labels;  // one per model, or empty (default_label)
   bool advection = false;           // also the no-network baseline, labelled "advection"
-  std::string data, split = "test", out;
+  std::string data, split, out;     // split: empty for load_scenes' default
+  bool overwrite = false;           // replace an existing OUT whole (else it is refused)
   RolloutOptions rollout;
   MetricOptions metrics;            // r0 = 0: the first model's radius() (else the data's connectivity radius)
 };
 
 // Loads and checks everything before writing anything; throws std::runtime_error / std::invalid_argument
-// naming the file or option. Writes OUT/<label>/rollout.h5 per model and the result files.
+// naming the file or option. Writes OUT/<label>/rollout.h5 per model and the result files into a new OUT.
 void evaluate(const EvaluateOptions& options);
 
 }  // namespace dmcf::eval

@@ -2,7 +2,6 @@
 
 #include <ATen/ATen.h>
 #include <torch/script.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +15,7 @@
 #include "data/hdf5_handle.h"
 #include "data/progress.h"
 #include "models/model_file.h"
+#include "output/output.h"
 
 namespace fs = std::filesystem;
 
@@ -91,9 +91,11 @@ void write_dataset(hid_t loc, const char* name, hid_t type, const at::Tensor& t,
 NamedModel load_any_model(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw std::runtime_error("model '" + path + "': no such file");
-  NamedModel out{path, fs::path(path).filename().string(), nullptr};
+  NamedModel out{path, fs::path(path).filename().string(), nullptr, {}};
   try {
-    out.model = load_model(path).model;
+    LoadedModel loaded = load_model(path);
+    out.model = loaded.model;
+    out.gravity = loaded.config.data.gravity;
     return out;
   } catch (const std::exception& model_error) {
     // Not a model file: an exported TorchScript module has a forward method (a model file's archive has none).
@@ -105,6 +107,12 @@ NamedModel load_any_model(const std::string& path) {
                                ")");
     }
     if (!m.find_method("forward")) throw;
+    if (m.hasattr("model_config")) {
+      try {
+        out.gravity = config::parse_config(m.attr("model_config").toStringRef(), path).data.gravity;
+      } catch (const std::exception&) {  // a config of another version: the default gravity
+      }
+    }
     out.model = std::make_shared<ScriptedModel>(std::move(m), path);
     return out;
   }
@@ -123,37 +131,29 @@ std::string default_label(const std::string& path) {
   return p.stem().string();
 }
 
-std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split, int dim,
-                                      const std::vector<double>& gravity) {
-  const data::DataSet ds = data::open_dataset(path);
+scene::SceneOptions scene_options(const NamedModel& model, const RolloutOptions& options) {
   scene::SceneOptions so;
-  so.gravity = gravity;
-  so.dim = dim;
-  return scene::load_split(ds, split, so);
+  so.gravity = model.gravity;
+  so.dim = model.model->dim();
+  so.dt = model.model->dt();
+  so.replace_dt = options.dt;
+  return so;
 }
 
-void write_into_directory(const std::string& out, const std::function<void(const fs::path& tmp)>& fill) {
-  const fs::path dir = fs::absolute(out);
-  const bool existed = fs::exists(dir);
-  if (existed && !fs::is_directory(dir)) throw std::runtime_error("--out '" + out + "': exists and is not a directory");
-  const fs::path tmp = dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
-    fill(tmp);
-    fs::create_directories(dir);
-    for (const auto& entry : fs::directory_iterator(tmp)) {
-      const fs::path target = dir / entry.path().filename();
-      fs::remove_all(target);
-      fs::rename(entry.path(), target);
-    }
-    fs::remove(tmp);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    if (!existed && fs::is_empty(dir, ec)) fs::remove(dir, ec);
-    throw;
-  }
+std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split,
+                                      const scene::SceneOptions& options) {
+  const data::DataSet ds = data::open_dataset(path);
+  std::error_code ec;
+  const bool one_file = fs::is_regular_file(path, ec) && ds.splits.size() == 1;
+  const std::string name = !split.empty() ? split : one_file ? ds.splits[0].name : "test";
+  return scene::load_split(ds, name, options);
+}
+
+void check_scenes(const StepModel& model, const std::string& name, const std::vector<scene::Scene>& scenes) {
+  for (const auto& s : scenes) scene::check_compatible(model, s, name, /*any_dt=*/true);
+  if (scenes.empty()) return;
+  if (const std::string m = scene::dt_mismatch(model, scenes[0], name); !m.empty())
+    std::fprintf(stderr, "warning: %s; rolling out with the model's step\n", m.c_str());
 }
 
 int64_t start_frame(const scene::Scene& scene, int input_frames) {
@@ -293,37 +293,29 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
 
 void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
                         const std::string& model_name) {
-  const std::string tmp = path + ".partial-" + std::to_string(::getpid());
   data::h5::quiet_errors();
-  try {
-    {
-      using data::h5::Handle;
-      using data::h5::write_attribute;
-      const Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                        path + ": cannot create the file");
-      write_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, &dt, {}, path);
-      write_attribute(file.get(), "dim", H5T_NATIVE_INT, &dim, {}, path);
-      const Handle str = data::h5::string_type(H5T_VARIABLE);
-      const char* name = model_name.c_str();
-      write_attribute(file.get(), "model", str.get(), &name, {}, path);
-      for (const auto& r : rollouts) {
-        const std::string where = path + ": group " + r.group;
-        const Handle g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                       where + ": cannot create the group");
-        write_dataset(g.get(), "position", H5T_NATIVE_FLOAT, r.position.to(at::kFloat), where);
-        if (r.ground_truth.defined())
-          write_dataset(g.get(), "ground_truth", H5T_NATIVE_FLOAT, r.ground_truth.to(at::kFloat), where);
-        write_dataset(g.get(), "particle_type", H5T_NATIVE_INT64, r.particle_type.to(at::kLong), where);
-        write_dataset(g.get(), "fluid", H5T_NATIVE_UINT8, r.fluid.to(at::kByte), where);
-        write_dataset(g.get(), "boundary", H5T_NATIVE_FLOAT, r.boundary.to(at::kFloat), where);
-      }
+  output::write_file(path, [&](const fs::path& tmp) {
+    using data::h5::Handle;
+    using data::h5::write_attribute;
+    const Handle file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                      path + ": cannot create the file");
+    write_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, &dt, {}, path);
+    write_attribute(file.get(), "dim", H5T_NATIVE_INT, &dim, {}, path);
+    const Handle str = data::h5::string_type(H5T_VARIABLE);
+    const char* name = model_name.c_str();
+    write_attribute(file.get(), "model", str.get(), &name, {}, path);
+    for (const auto& r : rollouts) {
+      const std::string where = path + ": group " + r.group;
+      const Handle g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                     where + ": cannot create the group");
+      write_dataset(g.get(), "position", H5T_NATIVE_FLOAT, r.position.to(at::kFloat), where);
+      if (r.ground_truth.defined())
+        write_dataset(g.get(), "ground_truth", H5T_NATIVE_FLOAT, r.ground_truth.to(at::kFloat), where);
+      write_dataset(g.get(), "particle_type", H5T_NATIVE_INT64, r.particle_type.to(at::kLong), where);
+      write_dataset(g.get(), "fluid", H5T_NATIVE_UINT8, r.fluid.to(at::kByte), where);
+      write_dataset(g.get(), "boundary", H5T_NATIVE_FLOAT, r.boundary.to(at::kFloat), where);
     }
-    fs::rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
+  });
 }
 
 }  // namespace dmcf::eval

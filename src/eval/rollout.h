@@ -18,9 +18,10 @@
 namespace dmcf::eval {
 
 struct NamedModel {
-  std::string path;  // as given
-  std::string file;  // the file's name (rollout.h5's "model" attribute)
+  std::string path;             // as given
+  std::string file;             // the file's name (rollout.h5's "model" attribute)
   ModelPtr model;
+  std::vector<double> gravity;  // its config's data.gravity, for data without gravity (empty: -9.81 along y)
 };
 
 // A model file (load_model) or an exported TorchScript module (forward(pos, vel, box, box_normals, gravity)
@@ -40,6 +41,7 @@ struct RolloutOptions {
   int64_t steps = -1;                 // -1: every remaining frame of each scene
   std::vector<int64_t> trajectories;  // indices within the split; empty: all
   std::vector<double> gravity;        // [dim] replaces the data's gravity; empty: keep it
+  double dt = 0;                      // > 0: replaces the data's time step
   // Table 9: Gaussian input position noise with std noise_percent / 100 * the particle radius, taken as
   // model.radius() / 2 (the particle radius r for the finest search radius r0 = 2 r), per axis, one offset per
   // particle shared by all input frames (so finite-difference velocities are unchanged).
@@ -54,10 +56,18 @@ struct RolloutOptions {
   bool progress = false;              // a frames progress line on stderr (drawn only on a terminal)
 };
 
-// The scenes of `split` of the data set at `path`, read as a model of dimension `dim` reads them (2: DMCF files,
-// stored 3D with z = 0, as 2D; 0: as stored). `gravity` stands for the data's gravity where it has none.
-std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split, int dim,
-                                      const std::vector<double>& gravity = {});
+// How `model` reads a data set: in its dimension (2: DMCF files, stored 3D with z = 0, as 2D), its time step and
+// gravity standing in where the data states none, options.dt replacing the data's time step.
+scene::SceneOptions scene_options(const NamedModel& model, const RolloutOptions& options);
+
+// The scenes of `split` of the data set at `path`; an empty split is "test", or the only split of a single data
+// file (which is its own split).
+std::vector<scene::Scene> load_scenes(const std::string& path, const std::string& split,
+                                      const scene::SceneOptions& options);
+
+// Checks that `model` can roll the scenes out: the same dimension; a time step other than the scenes' is
+// reported on stderr (once) and the rollout goes on.
+void check_scenes(const StepModel& model, const std::string& name, const std::vector<scene::Scene>& scenes);
 
 // Validates the options against the scenes (trajectory indices, gravity size, steps, fractions); throws
 // std::invalid_argument naming the option.
@@ -81,14 +91,9 @@ int64_t start_frame(const scene::Scene& scene, int input_frames);
 std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& scenes,
                              const RolloutOptions& options, const std::string& label = "rollout");
 
-// Writes rollout.h5 atomically (a temporary file beside `path`, renamed when complete): root attributes dt,
+// Writes rollout.h5 (output::write_file: complete or not at all): root attributes dt,
 // dim, model; one group per rollout with position, ground_truth (when defined), particle_type, fluid, boundary.
 void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
                         const std::string& model_name);
-
-// Runs fill(tmp) on a fresh temporary directory beside `out`, then moves everything in it into `out` (created
-// if missing; entries of the same name are replaced, others kept). When fill throws, nothing of it is left,
-// nor `out` if it did not exist before.
-void write_into_directory(const std::string& out, const std::function<void(const std::filesystem::path& tmp)>& fill);
 
 }  // namespace dmcf::eval

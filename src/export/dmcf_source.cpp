@@ -162,6 +162,23 @@ std::string cr_bnd(size_t s) { return "corners_bnd_to" + std::to_string(s); }
 // Steps 1.-5. of DmcfImpl::forward: frame, advection, crop, features, preprocessing into h0_0 over p0.
 void write_inputs(ForwardWriter& w, const DmcfOptions& o) {
   const std::string d = std::to_string(o.dim), like = "dtype=pos.dtype, device=pos.device";
+  w.line("# 0. The inputs: floating point, on the parameters' device, computed in the parameters' dtype and");
+  w.line("# returned in the inputs'.");
+  w.line("param = " + attr("fluid_convs", "kernel"));
+  w.line("assert pos.is_floating_point() and vel.is_floating_point() and box.is_floating_point() and "
+         "box_normals.is_floating_point() and gravity.is_floating_point(), \"dmcf step: pos, vel, box, "
+         "box_normals and gravity: expected floating-point tensors\"");
+  w.line("assert pos.device == param.device and vel.device == param.device and box.device == param.device and "
+         "box_normals.device == param.device and gravity.device == param.device, \"dmcf step: pos, vel, box, "
+         "box_normals and gravity: expected tensors on the model's device {}, got {}, {}, {}, {} and {} (move the "
+         "module with .to(device))\".format(param.device, pos.device, vel.device, box.device, box_normals.device, "
+         "gravity.device)");
+  w.line("in_dtype = pos.dtype");
+  w.line("pos = pos.to(param.dtype)");
+  w.line("vel = vel.to(param.dtype)");
+  w.line("box = box.to(param.dtype)");
+  w.line("box_normals = box_normals.to(param.dtype)");
+  w.line("gravity = gravity.to(param.dtype)");
   w.line("assert pos.dim() == 2 and pos.size(1) == " + d + ", \"pos: expected [N, " + d + "] positions\"");
   w.line("assert vel.size() == pos.size(), \"vel: expected the shape of pos\"");
   w.line("assert box.dim() == 2 and box.size(1) == " + d + ", \"box: expected [Nb, " + d + "] boundary samples\"");
@@ -297,7 +314,8 @@ void write_output(ForwardWriter& w, const DmcfImpl& model, const std::string& tr
   w.line("x_new = x_star + corrections[:n]");
   w.line("# Back to the caller's frame (R is orthogonal) and dimension.");
   w.line("x_out = torch.mm(x_new, R)");
-  w.line("return x_out[:, :" + d + "], ((x_out - self.to3(pos)) / " + num(o.dt) + ")[:, :" + d + "]");
+  w.line("return x_out[:, :" + d + "].to(in_dtype), ((x_out - self.to3(pos)) / " + num(o.dt) + ")[:, :" + d +
+         "].to(in_dtype)");
 }
 
 // [..., dim] -> [..., 3]; the windows and the transposed lists of modules/neighbors.cpp; the rotation of

@@ -5,13 +5,13 @@
 #include <torch/csrc/jit/api/module.h>
 #include <torch/csrc/jit/frontend/resolver.h>
 #include <torch/csrc/jit/frontend/sugared_value.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 
 #include "models/dmcf.h"
+#include "output/output.h"
 
 namespace dmcf {
 namespace {
@@ -74,17 +74,14 @@ void export_torchscript(const LoadedModel& loaded, const std::string& out_path) 
   if (!model) throw std::invalid_argument("export: model.name is dmcf but the loaded model is not the DMCF network");
   torch::jit::Module m = build_module(*model, loaded.config.text);
 
-  const std::string tmp = out_path + ".partial-" + std::to_string(::getpid());
-  try {
-    m.save(tmp);
-    std::filesystem::rename(tmp, out_path);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    const c10::Error* te = dynamic_cast<const c10::Error*>(&e);
-    const std::string why = te ? te->msg().substr(0, te->msg().find('\n')) : e.what();
-    throw std::runtime_error(out_path + ": cannot write the TorchScript file (" + why + ")");
-  }
+  output::write_file(out_path, [&](const std::filesystem::path& tmp) {
+    try {
+      m.save(tmp.string());
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(out_path + ": cannot write the TorchScript file (" +
+                               e.msg().substr(0, e.msg().find('\n')) + ")");
+    }
+  });
 }
 
 }  // namespace dmcf

@@ -1,7 +1,6 @@
 #include "models/model_file.h"
 
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include "models/dmcf.h"
 #include "models/gns.h"
 #include "models/pointnet.h"
+#include "output/output.h"
 
 namespace dmcf {
 
@@ -28,18 +28,16 @@ ModelPtr build_model(const config::Config& config) {
 }
 
 void save_model(const std::string& path, const config::Config& config, StepModel& model) {
-  const std::string tmp = path + ".partial-" + std::to_string(::getpid());
-  try {
-    torch::serialize::OutputArchive archive;
-    archive.write("dmcf_config", c10::IValue(config.text));
-    model.save(archive);
-    archive.save_to(tmp);
-    std::filesystem::rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
-  }
+  torch::serialize::OutputArchive archive;
+  archive.write("dmcf_config", c10::IValue(config.text));
+  model.save(archive);
+  output::write_file(path, [&](const std::filesystem::path& tmp) {
+    try {
+      archive.save_to(tmp.string());
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(path + ": cannot write the model file (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+    }
+  });
 }
 
 LoadedModel load_model(const std::string& path) {

@@ -18,7 +18,7 @@ struct LoadedModel {
 // errors name the config file.
 ModelPtr build_model(const config::Config& config);
 
-// Writes atomically: a temporary file beside `path`, renamed when complete.
+// Writes with output::write_file: complete or not at all, replacing `path`.
 void save_model(const std::string& path, const config::Config& config, StepModel& model);
 
 // Errors name the file (not a model file, or a config/parameter mismatch).

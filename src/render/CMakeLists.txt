@@ -13,7 +13,6 @@ add_library(dmcf_render STATIC
   gif_writer.cpp
   metric_plots.cpp
   mp4_writer.cpp
-  output_file.cpp
   render_rollout.cpp
   rollout_file.cpp
 )
@@ -22,4 +21,4 @@ target_include_directories(dmcf_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # Cairo is public: the tests read rendered PNGs back with it.
 target_link_libraries(dmcf_render
   PUBLIC PkgConfig::CAIRO
-  PRIVATE dmcf_data dmcf_warnings GIF::GIF PkgConfig::LIBAV ${HDF5_C_LIBRARIES})
+  PRIVATE dmcf_data dmcf_output dmcf_warnings GIF::GIF PkgConfig::LIBAV ${HDF5_C_LIBRARIES})

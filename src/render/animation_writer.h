@@ -1,5 +1,5 @@
 // Animations drawn frame by frame from cairo RGB24 pixels (0x00RRGGBB per uint32, `stride` bytes per row):
-// a looping GIF (giflib) or an H.264 MP4 (libavcodec). The file is the temp file of an OutputFile.
+// a looping GIF (giflib) or an H.264 MP4 (libavcodec). The caller names the file (a temporary of output::write_file).
 #pragma once
 
 #include <memory>

@@ -1,9 +1,10 @@
 #include "render/canvas.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
-
-#include "render/output_file.h"
 
 namespace dmcf::render {
 
@@ -49,11 +50,17 @@ std::string format_number(double v) {
   return out;
 }
 
-void write_png(const Canvas& canvas, OutputFile& out) {
+void write_png(const Canvas& canvas, const std::string& file, const std::string& output) {
   cairo_surface_flush(canvas.surface.get());
-  const cairo_status_t st = cairo_surface_write_to_png(canvas.surface.get(), out.temp_path().c_str());
+  const cairo_status_t st = cairo_surface_write_to_png(canvas.surface.get(), file.c_str());
   if (st != CAIRO_STATUS_SUCCESS)
-    throw std::runtime_error("output '" + out.path() + "': cannot write PNG: " + cairo_status_to_string(st));
+    throw std::runtime_error("output '" + output + "': cannot write PNG: " + cairo_status_to_string(st));
+}
+
+std::string extension_of(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
 }
 
 }  // namespace dmcf::render

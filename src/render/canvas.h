@@ -36,8 +36,10 @@ void draw_text(cairo_t* cr, double x, double y, const std::string& text, double 
 // "%.3g" without a trailing exponent's leading zeros ("1e-05" -> "1e-5").
 std::string format_number(double v);
 
-class OutputFile;
-// Writes the canvas as PNG into the output's temp file (the caller commits); throws naming the output.
-void write_png(const Canvas& canvas, OutputFile& out);
+// Writes the canvas as PNG to `file`; throws naming `output`, the file the caller writes.
+void write_png(const Canvas& canvas, const std::string& file, const std::string& output);
+
+// The lower-case extension with its dot ("" when none).
+std::string extension_of(const std::string& path);
 
 }  // namespace dmcf::render

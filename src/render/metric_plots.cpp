@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "render/canvas.h"
-#include "render/output_file.h"
+#include "output/output.h"
 #include "render/render.h"
 
 namespace dmcf::render {
@@ -163,7 +163,6 @@ void write_metric_plots(const std::vector<MetricPlot>& plots, const std::string&
   if (extension_of(png_path) != ".png")
     throw std::runtime_error("metric plots '" + png_path + "': expected a .png file name, found extension '" +
                              extension_of(png_path) + "'");
-  OutputFile out(png_path);
   const auto size = metric_plot_size(plots.size());
   Canvas canvas(size[0], size[1]);
   cairo_t* cr = canvas.cr.get();
@@ -171,8 +170,7 @@ void write_metric_plots(const std::vector<MetricPlot>& plots, const std::string&
   draw_legend(cr, labels);
   for (std::size_t i = 0; i < plots.size(); ++i)
     draw_plot(cr, plots[i], labels, double(i % kColumns) * kCellW, kLegendH + double(i / kColumns) * kCellH);
-  write_png(canvas, out);
-  out.commit();
+  output::write_file(png_path, [&](const std::filesystem::path& tmp) { write_png(canvas, tmp.string(), png_path); });
 }
 
 }  // namespace dmcf::render

@@ -9,9 +9,9 @@
 #include <unordered_map>
 
 #include "data/progress.h"
+#include "output/output.h"
 #include "render/canvas.h"
 #include "render/animation_writer.h"
-#include "render/output_file.h"
 #include "render/render.h"
 #include "render/rollout_file.h"
 
@@ -372,39 +372,39 @@ RenderResult render_rollout(const RenderOptions& o) {
   // Pass 2: draw.
   const Scene scene{file, result.layout, style, result.speed_max, result.radius_px};
   Canvas canvas(o.width, o.height);
-  OutputFile out(o.out_path);
-  std::unique_ptr<AnimationWriter> writer;
-  if (animation) {
-    const auto& f = result.frames;
-    const double stride = f.size() > 1 ? double(f.back() - f.front()) / double(f.size() - 1) : 1.0;
-    const double fps = std::clamp(o.fps > 0 ? o.fps : 1.0 / (file.dt() * stride), 1.0, 50.0);
-    writer = open_animation(format, out.temp_path(), o.width, o.height, fps);
-  }
-  std::vector<FrameCache> caches;
-  for (Source s : sources) caches.emplace_back(file, s);
-  std::vector<std::vector<double>> panel_speeds(sources.size());
-  std::vector<const std::vector<float>*> frame_ptrs(sources.size());
-  std::vector<const std::vector<double>*> speed_ptrs(sources.size());
-  data::Progress progress(o.progress && data::Progress::stderr_is_terminal(), data::Progress::Unit::items, "frames");
-  for (std::size_t k = 0; k < result.frames.size(); ++k) {
-    const std::size_t t = result.frames[k];
-    for (std::size_t p = 0; p < sources.size(); ++p) {
-      speeds_at(caches[p], file, t, panel_speeds[p]);
-      frame_ptrs[p] = &caches[p].get(t);
-      speed_ptrs[p] = &panel_speeds[p];
+  output::write_file(o.out_path, [&](const std::filesystem::path& tmp) {
+    std::unique_ptr<AnimationWriter> writer;
+    if (animation) {
+      const auto& f = result.frames;
+      const double stride = f.size() > 1 ? double(f.back() - f.front()) / double(f.size() - 1) : 1.0;
+      const double fps = std::clamp(o.fps > 0 ? o.fps : 1.0 / (file.dt() * stride), 1.0, 50.0);
+      writer = open_animation(format, tmp.string(), o.width, o.height, fps);
     }
-    draw_frame(canvas.cr.get(), scene, o.width, o.height, t, frame_ptrs, speed_ptrs);
-    if (writer) {
-      cairo_surface_flush(canvas.surface.get());
-      writer->add_frame(cairo_image_surface_get_data(canvas.surface.get()),
-                        cairo_image_surface_get_stride(canvas.surface.get()));
+    std::vector<FrameCache> caches;
+    for (Source s : sources) caches.emplace_back(file, s);
+    std::vector<std::vector<double>> panel_speeds(sources.size());
+    std::vector<const std::vector<float>*> frame_ptrs(sources.size());
+    std::vector<const std::vector<double>*> speed_ptrs(sources.size());
+    data::Progress progress(o.progress && data::Progress::stderr_is_terminal(), data::Progress::Unit::items, "frames");
+    for (std::size_t k = 0; k < result.frames.size(); ++k) {
+      const std::size_t t = result.frames[k];
+      for (std::size_t p = 0; p < sources.size(); ++p) {
+        speeds_at(caches[p], file, t, panel_speeds[p]);
+        frame_ptrs[p] = &caches[p].get(t);
+        speed_ptrs[p] = &panel_speeds[p];
+      }
+      draw_frame(canvas.cr.get(), scene, o.width, o.height, t, frame_ptrs, speed_ptrs);
+      if (writer) {
+        cairo_surface_flush(canvas.surface.get());
+        writer->add_frame(cairo_image_surface_get_data(canvas.surface.get()),
+                          cairo_image_surface_get_stride(canvas.surface.get()));
+      }
+      progress.update("render", k + 1, result.frames.size());
     }
-    progress.update("render", k + 1, result.frames.size());
-  }
-  progress.finish();
-  if (writer) writer->close();
-  else write_png(canvas, out);
-  out.commit();
+    progress.finish();
+    if (writer) writer->close();
+    else write_png(canvas, tmp.string(), o.out_path);
+  });
   return result;
 }
 

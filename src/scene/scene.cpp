@@ -38,6 +38,8 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
   } catch (const std::runtime_error& e) {
     fail(e.what());
   }
+  if (options.replace_dt > 0) f.dt = options.replace_dt;
+  else if (!(f.dt > 0)) f.dt = options.dt;
   if (!(f.dt > 0)) fail("the data set states no time step (dt)");
   if (f.particles == 0) fail("no fluid particles (check the data set's particle roles)");
   const int64_t T = t.frames, n = f.particles;
@@ -151,13 +153,17 @@ Scene tank(int64_t n, double spacing, int64_t frames, double dt) {
   return s;
 }
 
-void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name) {
+void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name, bool any_dt) {
   if (model.dim() != scene.dim)
     throw std::runtime_error(model_name + " is a " + std::to_string(model.dim()) + "D model; " + scene.name + " is " +
                              std::to_string(scene.dim) + "D");
-  if (std::abs(model.dt() - scene.dt) > 1e-6 * scene.dt)
-    throw std::runtime_error(model_name + " steps dt = " + std::to_string(model.dt()) + " s; " + scene.name +
-                             " has frames dt = " + std::to_string(scene.dt) + " s apart");
+  if (const std::string m = dt_mismatch(model, scene, model_name); !any_dt && !m.empty()) throw std::runtime_error(m);
+}
+
+std::string dt_mismatch(const StepModel& model, const Scene& scene, const std::string& model_name) {
+  if (std::abs(model.dt() - scene.dt) <= 1e-6 * scene.dt) return "";
+  return model_name + " steps dt = " + std::to_string(model.dt()) + " s; " + scene.name + " has frames dt = " +
+         std::to_string(scene.dt) + " s apart";
 }
 
 SceneState advance(const SceneState& state, const StepResult& step) {

@@ -37,6 +37,8 @@ struct Scene {
 struct SceneOptions {
   std::vector<double> gravity;  // [dim] for data without gravity; empty: (0, -9.81[, 0])
   int dim = 0;                  // 2: read 3D data whose z is 0 everywhere (DMCF files) as 2D; 0: as stored
+  double dt = 0;                // seconds per frame for data that states none; 0: such data is refused
+  double replace_dt = 0;        // > 0: replaces the data's time step
 };
 
 // Builds a scene from one trajectory. Throws std::runtime_error naming the scene when the data cannot be stepped
@@ -53,8 +55,11 @@ std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split,
 // moving ballistically under gravity for `frames` frames dt apart from small random velocities.
 Scene tank(int64_t n, double spacing, int64_t frames, double dt);
 
-// Throws when the model's time step or dimension disagrees with the scene's (names both).
-void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name);
+// Throws when the model's dimension, or its time step unless `any_dt`, disagrees with the scene's (names both).
+void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name, bool any_dt = false);
+
+// "" when the model steps the scene's dt, else a sentence naming both.
+std::string dt_mismatch(const StepModel& model, const Scene& scene, const std::string& model_name);
 
 // The state after a model step: the new positions and velocities, and the history shifted by one frame.
 SceneState advance(const SceneState& state, const StepResult& step);

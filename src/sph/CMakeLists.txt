@@ -7,7 +7,7 @@ add_library(dmcf_sph STATIC
   generate.cpp
 )
 target_include_directories(dmcf_sph PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(dmcf_sph PUBLIC dmcf_data PRIVATE dmcf_config dmcf_warnings OpenMP::OpenMP_CXX)
+target_link_libraries(dmcf_sph PUBLIC dmcf_data PRIVATE dmcf_config dmcf_output dmcf_warnings OpenMP::OpenMP_CXX)
 # Pair terms must round identically for (i, j) and (j, i): no fused multiply-adds, whose pairing of products
 # would differ between the two.
 target_compile_options(dmcf_sph PRIVATE -ffp-contract=off)

@@ -1,12 +1,12 @@
 #include "sph/generate.h"
 
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
+#include "output/output.h"
 
 namespace dmcf::sph {
 
@@ -114,8 +114,7 @@ SceneOutcome run_scene(const Scene& scene, const GeneratorConfig& c, std::int64_
 
 GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& out_dir, const GenerateOptions& o) {
   const fs::path out(out_dir);
-  if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
-    throw std::runtime_error(out_dir + ": exists and is not an empty directory; refusing to overwrite it");
+  output::check_target(out_dir, o.overwrite);
   const std::uint64_t seed = o.seed ? *o.seed : c.seed;
   const std::int64_t fluid_type = o.format == data::Format::gns ? 5 : 0;  // GNS water, LagrangeBench fluid
 
@@ -155,7 +154,7 @@ GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& ou
 
   GenerateSummary sum;
   nlohmann::json scenes_log = nlohmann::json::array();
-  data::write_directory_atomically(out, [&](const fs::path& tmp) {
+  output::write_directory(out, [&](const fs::path& tmp) {
     auto writer = data::make_writer(o.format, tmp.string(), md);
     data::Trajectory t;
     long done = 0;

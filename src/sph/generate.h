@@ -38,6 +38,7 @@ SceneOutcome run_scene(const Scene& scene, const GeneratorConfig& c, std::int64_
 struct GenerateOptions {
   data::Format format = data::Format::hdf5;
   std::optional<std::uint64_t> seed;  // overrides the config's
+  bool overwrite = false;             // replace an existing output whole (else it is refused)
   // Progress: (split, scene index over all splits, scenes in all, frame, frames).
   std::function<void(const std::string&, long, long, long, long)> progress;
   std::function<void(const std::string&)> log;  // one line per discarded scene
@@ -49,8 +50,8 @@ struct GenerateSummary {
   long frames = 0;  // simulated, discarded runs included
 };
 
-// Writes the data set into `out_dir` (which must not exist or be empty) through a temporary sibling directory
-// that replaces it only when everything succeeded. Throws std::runtime_error.
+// Writes the data set into `out_dir` (output::write_directory: complete or not at all; an existing non-empty
+// out_dir is refused unless o.overwrite). Throws std::runtime_error.
 GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& out_dir, const GenerateOptions& o);
 
 }  // namespace dmcf::sph

@@ -245,7 +245,7 @@ at::Tensor floats(const std::vector<float>& v, std::vector<int64_t> shape) {
 }  // namespace
 
 TEST_CASE("rollout: a random DMCF model conserves the momentum of free drops, a random CConv model does not", "[eval]") {
-  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", 2);
+  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", dmcf::scene::SceneOptions{{}, 2});
   REQUIRE(scenes.size() == 2);
   // Corrections that matter: out_scale raised from 6.25e-6 to 2.5e-4 (a twentieth of the spacing per unit output).
   const auto dmcf = dmcf::eval::load_any_model(
@@ -332,7 +332,7 @@ TEST_CASE("rollout: free drops without boundary, --gravity, and rollouts past th
   CHECK(f.dims("00001/position") == std::vector<hsize_t>{4, 72, 2});
 
   // The gravity given is the gravity the model steps with (advection: x1 = x0 + dt (v0 + dt g)).
-  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", 2);
+  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", dmcf::scene::SceneOptions{{}, 2});
   dmcf::eval::RolloutOptions o;
   o.steps = 60;  // beyond the 51 frames: no ground truth
   o.gravity = {1.5, -20};
@@ -389,7 +389,7 @@ class Recorder : public dmcf::StepModel {
 };
 
 TEST_CASE("rollout protocols: input noise per particle and subsampling with scaled kernels", "[eval]") {
-  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", 2);
+  const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", dmcf::scene::SceneOptions{{}, 2});
   dmcf::eval::RolloutOptions o;
   o.steps = 2;
   Recorder clean;

@@ -35,7 +35,7 @@ if(DMCF_FUZZ_CXX AND fuzz_ok EQUAL 0)
   endforeach()
   file(GLOB data_headers ${PROJECT_SOURCE_DIR}/src/data/*.h)
   set(fuzz_objects)
-  foreach(src ${DMCF_DATA_SOURCES})
+  foreach(src ${DMCF_DATA_SOURCES} ${DMCF_OUTPUT_SOURCES})
     get_filename_component(stem ${src} NAME_WE)
     set(obj ${CMAKE_CURRENT_BINARY_DIR}/fuzz_objects/${stem}.o)
     add_custom_command(OUTPUT ${obj}

@@ -490,8 +490,13 @@ TEST_CASE("write_metric_plots: a grid of the expected size", "[eval]") {
 
   CHECK_THAT(error_of([&] { write_metric_plots({}, dir / "e.png"); }), Catch::Contains("no metrics"));
   CHECK_THAT(error_of([&] { write_metric_plots(plots, dir / "e.jpg"); }), Catch::Contains(".jpg"));
-  CHECK_THAT(error_of([&] { write_metric_plots(plots, dir / "nodir/e.png"); }), Catch::Contains("does not exist"));
+  // A directory that cannot be made (a file of that name is there).
+  CHECK_THAT(error_of([&] { write_metric_plots(plots, dir / "m.png/e.png"); }),
+             Catch::Contains("m.png/e.png") && Catch::Contains("cannot create the directory"));
   CHECK(dir.entries() == 1);
+  // Missing parent directories are made.
+  write_metric_plots(plots, dir / "new/sub/m.png");
+  CHECK(Image(dir / "new/sub/m.png").width == 1080);
 }
 
 TEST_CASE("bad inputs name what is wrong and leave no output", "[eval]") {
@@ -525,7 +530,7 @@ TEST_CASE("bad inputs name what is wrong and leave no output", "[eval]") {
   CHECK_THAT(render("r.h5", "a.png", [](RenderOptions& o) { o.frame = 3; }),
              Catch::Contains("frame") && Catch::Contains("0..2") && Catch::Contains("found 3"));
   CHECK_THAT(render("r.h5", "a.gif", [](RenderOptions& o) { o.frame = 1; }), Catch::Contains("frame") && Catch::Contains(".png"));
-  CHECK_THAT(render("r.h5", "nodir/a.gif", none), Catch::Contains("nodir") && Catch::Contains("does not exist"));
+  CHECK_THAT(render("r.h5", "r.h5/a.gif", none), Catch::Contains("r.h5/a.gif") && Catch::Contains("cannot create the directory"));
   CHECK(dir.entries() == inputs);
 
   // The command: bad flags are usage errors (the message on stderr, exit code 2); data errors throw (main prints
