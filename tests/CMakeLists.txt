@@ -2,10 +2,11 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# dmcf_add_test(NAME LABEL l SOURCES... LIBS ...): a Catch2 executable whose test cases ctest discovers,
-# labelled for `ctest -L` (ops, data, sph, train, eval, cli, cuda, python).
+# dmcf_add_test(NAME LABEL l [SKIP_REGEX r] SOURCES... LIBS ...): a Catch2 executable whose test cases ctest
+# discovers, labelled for `ctest -L` (ops, data, sph, train, eval, cli, cuda, python). A filter that matches no
+# test case fails (-w NoTests); a test whose output matches SKIP_REGEX counts as skipped.
 function(dmcf_add_test name)
-  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL;SKIP_REGEX" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain dmcf_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
@@ -13,7 +14,11 @@ function(dmcf_add_test name)
     DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DMCF_EXTERNAL_DIR="${PROJECT_SOURCE_DIR}/tests/data/external"
     DMCF_OPS_LIBRARY="$<TARGET_FILE:dmcf_ops>")
-  catch_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
+  set(properties LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
+  if(T_SKIP_REGEX)
+    list(APPEND properties SKIP_REGULAR_EXPRESSION "${T_SKIP_REGEX}")
+  endif()
+  catch_discover_tests(${name} EXTRA_ARGS -w NoTests PROPERTIES ${properties})
 endfunction()
 
 foreach(dir support ops modules models formats sph metrics render export train eval cli demo cuda bench)

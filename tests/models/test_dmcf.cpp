@@ -149,7 +149,7 @@ const std::string kLiquid3d = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/Liquid3d/c
 
 }  // namespace
 
-TEST_CASE("add_linear_product: the row ranges on threads give addmm's product; with gradients it is addmm_", "[train]") {
+TEST_CASE("add_linear_product: the row ranges on threads give addmm's product, and with gradients addmm_'s", "[train]") {
   at::manual_seed(21);
   const int threads = at::get_num_threads();
   at::set_num_threads(2);  // the row ranges need two threads even on a one-core machine
@@ -173,7 +173,7 @@ TEST_CASE("add_linear_product: the row ranges on threads give addmm's product; w
   at::set_num_threads(threads);
 }
 
-TEST_CASE("finish_layer: one pass equals ATen's bias, residual and relu; with gradients it is ATen's", "[train]") {
+TEST_CASE("finish_layer: one pass equals ATen's bias, residual and relu, also with gradients", "[train]") {
   at::manual_seed(22);
   for (const auto dtype : {at::kFloat, at::kDouble})
     for (const bool with_bias : {false, true})
