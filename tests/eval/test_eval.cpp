@@ -313,7 +313,7 @@ TEST_CASE("dmcf rollout: rollout.h5 layout, ground-truth start and non-fluid par
   dmcf::render::RolloutFile rf(out + "/rollout.h5", 2);
   CHECK(rf.has_ground_truth());
 
-  std::tie(code, err) = run_dmcf("rollout --model " + tiny_model() + " --data " + floor_data() + " --steps 4 --trajectories 2,0 --out " + out);
+  std::tie(code, err) = run_dmcf("rollout --model " + tiny_model() + " --data " + floor_data() + " --steps 4 --trajectories 2,0 --out " + out + " --overwrite");
   REQUIRE(code == 0);
   H5 s(out + "/rollout.h5");
   CHECK(s.has("00002"));
@@ -345,6 +345,31 @@ TEST_CASE("rollout: free drops without boundary, --gravity, and rollouts past th
   o.gravity = {1, 2, 3};
   CHECK_THROWS_WITH(dmcf::eval::rollout(*dmcf::eval::make_advection_model(2, kDt, 0.01), scenes, o),
                     Catch::Contains("--gravity: expected 2 components"));
+}
+
+TEST_CASE("load_scenes: a single data file is its own split; a time step and gravity it lacks are the model's", "[eval]") {
+  // canyon.msgpack.zst states neither dt nor gravity.
+  const std::string canyon = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/canyon.msgpack.zst";
+  const auto nm = dmcf::eval::load_any_model(
+      model_file("liquid3d-g.model", config_text("configs/liquid3d.yaml"), {"data.gravity=[0.5, -5, 0]"}));
+  CHECK(nm.gravity == std::vector<double>{0.5, -5, 0});
+  dmcf::eval::RolloutOptions o;
+  auto scenes = dmcf::eval::load_scenes(canyon, "", dmcf::eval::scene_options(nm, o));
+  REQUIRE(scenes.size() == 1);
+  CHECK(scenes[0].name == "canyon/00000");
+  CHECK(scenes[0].dt == Approx(0.02).epsilon(1e-12));
+  CHECK(at::equal(scenes[0].gravity, at::tensor({0.5f, -5.0f, 0.0f})));
+  o.dt = 0.01;  // --dt replaces it
+  scenes = dmcf::eval::load_scenes(canyon, "", dmcf::eval::scene_options(nm, o));
+  CHECK(scenes[0].dt == Approx(0.01).epsilon(1e-12));
+  CHECK_NOTHROW(dmcf::eval::check_scenes(*nm.model, nm.file, scenes));  // a warning, not an error
+
+  // Data with a time step keep theirs; a directory's default split is test.
+  dmcf::scene::SceneOptions so{{}, 2};
+  so.dt = 0.02;
+  const auto drops = dmcf::eval::load_scenes(drops_data(), "", so);
+  CHECK(drops[0].name == "test/00000");
+  CHECK(drops[0].dt == Approx(kDt).epsilon(1e-12));
 }
 
 TEST_CASE("rollout: an exported TorchScript file rolls out as the model file does", "[eval]") {
@@ -513,7 +538,6 @@ TEST_CASE("dmcf rollout/evaluate: bad inputs exit non-zero, name the problem and
       {"--model " + tmp() / "stderr.txt" + " --data " + d, "stderr.txt"},
       {"--model " + m + " --data " + d + " --split valid", "no split 'valid'"},
       {"--model " + m + " --data " + tmp() / "nodata", "nodata"},
-      {"--model " + m + " --data " + other_dt, "dt"},
       {"--model " + m + " --data " + d + " --trajectories 0,7", "--trajectories: index 7"},
       {"--model " + m + " --data " + d + " --trajectories 0,x", "--trajectories"},
       {"--model " + m + " --data " + d + " --steps 0", "--steps"},
@@ -530,6 +554,13 @@ TEST_CASE("dmcf rollout/evaluate: bad inputs exit non-zero, name the problem and
       CHECK_THAT(err, Catch::Contains(message));
       CHECK_FALSE(fs::exists(out));
     }
+  // Data whose frames are another time step apart than the model steps: a warning, not an error.
+  {
+    const auto [code, err] = run_dmcf("rollout --model " + m + " --data " + other_dt + " --out " + out);
+    CHECK(code == 0);
+    CHECK_THAT(err, Catch::StartsWith("warning: tiny.model steps dt = 0.0025") && Catch::Contains("0.005"));
+    fs::remove_all(out);
+  }
   // Evaluation needs ground truth for every frame.
   const auto [code, err] = run_dmcf("evaluate --model " + m + " --data " + d + " --steps 50 --out " + out);
   CHECK(code != 0);

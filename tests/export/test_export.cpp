@@ -180,9 +180,13 @@ TEST_CASE("export: errors name the problem and leave no output file", "[eval]") 
   r = run(dmcf + " export --model " + (dir / "ramps.dmcf"), dir);
   CHECK(r.status == 2);
   CHECK_THAT(r.err, Catch::Contains("dmcf export: --out is required"));
-  r = run(dmcf + " export --model " + (dir / "ramps.dmcf") + " --out " + (dir / "no/such/dir/model.pt"), dir);
+  r = run(dmcf + " export --model " + (dir / "ramps.dmcf") + " --out " + (dir / "ramps.dmcf/model.pt"), dir);
   CHECK(r.status == 1);
-  CHECK_THAT(r.err, Catch::Contains("model.pt: cannot write the TorchScript file"));
+  CHECK_THAT(r.err, Catch::Contains("ramps.dmcf/model.pt: cannot create the directory"));
+  // Missing directories are made.
+  r = run(dmcf + " export --model " + (dir / "ramps.dmcf") + " --out " + (dir / "new/dir/model.pt"), dir);
+  CHECK(r.status == 0);
+  CHECK(fs::is_regular_file(dir.path / "new/dir/model.pt"));
 
   // And the CLI's success path writes a file that loads.
   r = run(dmcf + " export --model " + (dir / "ramps.dmcf") + " --out " + out, dir);
