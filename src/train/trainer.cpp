@@ -3,7 +3,6 @@
 #include <ATen/ATen.h>
 #include <torch/optim/adam.h>
 #include <torch/serialize.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -19,26 +18,13 @@
 #include "data/progress.h"
 #include "models/layers.h"
 #include "models/model_file.h"
+#include "output/output.h"
 #include "modules/neighbors.h"
 
 namespace fs = std::filesystem;
 
 namespace dmcf::train {
 namespace {
-
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_signal(int s) { g_signal = s; }
-
-// SIGINT/SIGTERM set a flag that the loop checks after each iteration (a checkpoint is then written).
-struct SignalGuard {
-  using Handler = void (*)(int);
-  Handler old_int, old_term;
-  SignalGuard() : old_int(std::signal(SIGINT, on_signal)), old_term(std::signal(SIGTERM, on_signal)) { g_signal = 0; }
-  ~SignalGuard() {
-    std::signal(SIGINT, old_int);
-    std::signal(SIGTERM, old_term);
-  }
-};
 
 at::Tensor rotate(const at::Tensor& x, const at::Tensor& rotation) {
   return rotation.defined() && x.defined() ? at::matmul(x, rotation.t()) : x;
@@ -54,22 +40,8 @@ SceneState rotated(SceneState s, const at::Tensor& r) {
   return s;
 }
 
-// Writes via a temporary file in the same directory, renamed when complete.
-template <typename Write>
-void write_atomically(const fs::path& path, Write&& write) {
-  const fs::path tmp = path.string() + ".partial-" + std::to_string(::getpid());
-  try {
-    write(tmp);
-    fs::rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-}
-
 void write_text(const fs::path& path, const std::string& text) {
-  write_atomically(path, [&](const fs::path& tmp) {
+  output::write_file(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     out << text;
     if (!out.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
@@ -116,7 +88,7 @@ torch::serialize::OutputArchive state_archive(int64_t iteration, int world_size,
 
 void save_checkpoint(const fs::path& run, int64_t iteration, int world_size, StepModel& model,
                      torch::optim::Adam& optimizer, int64_t keep) {
-  write_atomically(checkpoint_path(run, iteration), [&](const fs::path& tmp) {
+  output::write_file(checkpoint_path(run, iteration), [&](const fs::path& tmp) {
     state_archive(iteration, world_size, model, optimizer).save_to(tmp.string());
   });
   auto all = checkpoints(run);
@@ -412,7 +384,8 @@ int train(const config::Config& given, const RunOptions& run) {
     start = load_state(archive, "rank 0's start state", world, *model, optimizer);
   }
 
-  const SignalGuard signals;
+  // SIGINT/SIGTERM are checked after each iteration (a checkpoint is then written).
+  const output::DeferInterrupts signals;
   data::Progress bar(run.progress && lead, data::Progress::Unit::items, "it");
   const double noise_std = c.noise_std.value_or(0.05 * model->radius());
   const auto t_begin = std::chrono::steady_clock::now();
@@ -453,7 +426,8 @@ int train(const config::Config& given, const RunOptions& run) {
     // A signal on any rank stops every rank after this iteration (one collective decides, so all agree).
     int stop = 0;
     if (dist) {
-      std::vector<double> stats{loss, pre_steps, double(g_signal == SIGINT), double(g_signal == SIGTERM)};
+      const int sig = output::DeferInterrupts::signal();
+      std::vector<double> stats{loss, pre_steps, double(sig == SIGINT), double(sig == SIGTERM)};
       dist->sum(stats);
       loss = stats[0];
       pre_steps = stats[1];
@@ -481,7 +455,7 @@ int train(const config::Config& given, const RunOptions& run) {
       if (dist) dist->sum(v);
       if (v[1] > 0) valid_distance = v[0] / v[1];
     }
-    if (!dist) stop = g_signal;
+    if (!dist) stop = output::DeferInterrupts::signal();
     if (!lead) {
       if (stop) return 128 + stop;
       continue;
