@@ -21,45 +21,64 @@ void read_data(const YamlReader& r, const YAML::Node& n, DataConfig& d) {
   if (n["gravity"]) d.gravity = r.numbers(n["gravity"], "data.gravity");
 }
 
-Schedule read_schedule(const YamlReader& r, const YAML::Node& values, const YAML::Node& boundaries,
-                       const std::string& key, Schedule s, bool integral) {
+// A schedule from `values_key` and `values_key`_boundaries; either may be left out (the default's is kept).
+Schedule read_schedule(const YamlReader& r, const YAML::Node& n, const std::string& values_key,
+                       const std::string& boundaries_key, Schedule s, bool integral) {
+  const YAML::Node values = n[values_key], boundaries = n[boundaries_key];
   if (values) {
-    s.values = r.numbers(values, "train." + key);
-    if (integral)
-      for (std::size_t k = 0; k < s.values.size(); ++k)
-        if (s.values[k] < 0 || s.values[k] != std::floor(s.values[k]))
-          r.expected(values[k], "train." + key + "[" + std::to_string(k) + "]", "an integer >= 0");
+    s.values = r.numbers(values, "train." + values_key);
+    for (std::size_t k = 0; k < s.values.size(); ++k)
+      if (integral && (s.values[k] < 0 || s.values[k] != std::floor(s.values[k])))
+        r.expected(values[k], "train." + values_key + "[" + std::to_string(k) + "]", "an integer >= 0");
   }
-  if (boundaries) s.boundaries = r.integers(boundaries, "train." + key + "_boundaries", 1);
+  if (boundaries) s.boundaries = r.integers(boundaries, "train." + boundaries_key, 1);
   if (s.values.size() != s.boundaries.size() + 1)
-    r.fail(values ? values : boundaries, "train." + key,
-           "expected one value more than " + key + "_boundaries (" + std::to_string(s.boundaries.size()) +
+    r.fail(values ? values : boundaries, "train." + values_key,
+           "expected one value more than " + boundaries_key + " (" + std::to_string(s.boundaries.size()) +
                "), found " + std::to_string(s.values.size()));
   if (!std::is_sorted(s.boundaries.begin(), s.boundaries.end()))
-    r.expected(boundaries, "train." + key + "_boundaries", "increasing iterations");
+    r.expected(boundaries, "train." + boundaries_key, "increasing iterations");
+  return s;
+}
+
+// The learning rate: lr_values (with lr_boundaries), or lr multiplied by lr_factor at each boundary.
+Schedule read_lr(const YamlReader& r, const YAML::Node& n, const Schedule& defaults) {
+  if (n["lr_values"]) {
+    for (const char* key : {"lr", "lr_factor"})
+      if (n[key])
+        r.fail(n[key], std::string("train.") + key, "give either lr_values or lr and lr_factor, not both");
+    const Schedule s = read_schedule(r, n, "lr_values", "lr_boundaries", defaults, false);
+    for (std::size_t k = 0; k < s.values.size(); ++k)
+      if (s.values[k] <= 0) r.expected(n["lr_values"][k], "train.lr_values[" + std::to_string(k) + "]", "> 0");
+    return s;
+  }
+  Schedule s = defaults;
+  if (n["lr_boundaries"]) s.boundaries = r.integers(n["lr_boundaries"], "train.lr_boundaries", 1);
+  if (!std::is_sorted(s.boundaries.begin(), s.boundaries.end()))
+    r.expected(n["lr_boundaries"], "train.lr_boundaries", "increasing iterations");
+  const double lr = n["lr"] ? r.positive(n["lr"], "train.lr") : defaults.values.front();
+  const double factor = n["lr_factor"] ? r.positive(n["lr_factor"], "train.lr_factor") : 0.5;
+  s.values.assign(1, lr);
+  for (std::size_t k = 0; k < s.boundaries.size(); ++k) s.values.push_back(s.values.back() * factor);
   return s;
 }
 
 void read_train(const YamlReader& r, const YAML::Node& n, TrainConfig& t) {
   r.keys(n, "train",
-         {"iterations", "batch_size", "seed", "lr", "lr_boundaries", "lr_factor", "adam_eps", "window",
+         {"iterations", "batch_size", "seed", "lr", "lr_values", "lr_boundaries", "lr_factor", "adam_eps", "window",
           "window_boundaries", "time_blend", "wmax", "wmax_boundaries", "max_density_error", "noise", "noise_std",
           "rotation_augmentation", "loss_fac", "loss_gamma", "loss_neighbor_scale", "checkpoint_every",
           "keep_checkpoints", "validate_every", "validation_trajectories", "validation_steps"});
   if (n["iterations"]) t.iterations = r.integer(n["iterations"], "train.iterations", 0);
   if (n["batch_size"]) t.batch_size = r.integer(n["batch_size"], "train.batch_size", 1);
   if (n["seed"]) t.seed = r.integer(n["seed"], "train.seed", 0);
-  if (n["lr"]) t.lr = r.positive(n["lr"], "train.lr");
-  if (n["lr_boundaries"]) t.lr_boundaries = r.integers(n["lr_boundaries"], "train.lr_boundaries", 1);
-  if (!std::is_sorted(t.lr_boundaries.begin(), t.lr_boundaries.end()))
-    r.expected(n["lr_boundaries"], "train.lr_boundaries", "increasing iterations");
-  if (n["lr_factor"]) t.lr_factor = r.positive(n["lr_factor"], "train.lr_factor");
+  t.lr = read_lr(r, n, t.lr);
   if (n["adam_eps"]) t.adam_eps = r.positive(n["adam_eps"], "train.adam_eps");
-  t.window = read_schedule(r, n["window"], n["window_boundaries"], "window", t.window, true);
+  t.window = read_schedule(r, n, "window", "window_boundaries", t.window, true);
   for (std::size_t k = 0; k < t.window.values.size(); ++k)
     if (t.window.values[k] < 1) r.expected(n["window"], "train.window", "window lengths >= 1");
   if (n["time_blend"]) t.time_blend = r.integer(n["time_blend"], "train.time_blend", 1);
-  t.wmax = read_schedule(r, n["wmax"], n["wmax_boundaries"], "wmax", t.wmax, true);
+  t.wmax = read_schedule(r, n, "wmax", "wmax_boundaries", t.wmax, true);
   if (n["max_density_error"]) t.max_density_error = r.positive(n["max_density_error"], "train.max_density_error");
   if (n["noise"]) {
     const std::string v = r.text(n["noise"], "train.noise");
@@ -113,11 +132,6 @@ void apply_override(YAML::Node& root, const std::string& assignment, const std::
 double Schedule::at(int64_t iteration) const {
   const auto passed = std::upper_bound(boundaries.begin(), boundaries.end(), iteration) - boundaries.begin();
   return values[static_cast<std::size_t>(passed)];
-}
-
-double TrainConfig::learning_rate(int64_t iteration) const {
-  const auto passed = std::upper_bound(lr_boundaries.begin(), lr_boundaries.end(), iteration) - lr_boundaries.begin();
-  return lr * std::pow(lr_factor, static_cast<double>(passed));
 }
 
 std::vector<double> TrainConfig::step_weights(int64_t iteration) const {

@@ -30,9 +30,9 @@ struct TrainConfig {
   int64_t iterations = 50000;
   int64_t batch_size = 2;
   int64_t seed = 0;
-  double lr = 1e-3;                  // halved (lr_factor) at each of lr_boundaries
-  std::vector<int64_t> lr_boundaries = {20000, 25000, 30000, 35000, 40000, 45000};
-  double lr_factor = 0.5;
+  // The learning rate: YAML gives it as lr_values and lr_boundaries, or as lr multiplied by lr_factor (0.5) at
+  // each of lr_boundaries.
+  Schedule lr{{1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5, 1.5625e-5}, {20000, 25000, 30000, 35000, 40000, 45000}};
   double adam_eps = 1e-6;
   Schedule window{{3, 5}, {15000}};  // rollout steps under one tape
   int64_t time_blend = 200;          // iterations over which newly added window steps fade in
@@ -52,7 +52,6 @@ struct TrainConfig {
   int64_t validation_trajectories = 2;
   int64_t validation_steps = 50;     // frames rolled out per validation trajectory
 
-  double learning_rate(int64_t iteration) const;
   // The weight of each window step at `iteration` (the window's length is the vector's size): 1, except steps
   // added at the last window boundary b, which fade in: clip(a - k / diff, 0, 1), a = (iteration - b + 1) /
   // time_blend, k = 0.. the index among the diff added steps.

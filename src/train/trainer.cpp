@@ -254,6 +254,11 @@ InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, dou
                       int64_t dim, double dt) {
   InputNoise out;
   out.positions = at::zeros({frames, n, dim}, at::kFloat);
+  // No noise draws nothing (a normal distribution needs a positive std).
+  if (std == 0) {
+    if (kind == config::TrainConfig::Noise::RandomWalk) out.velocities = at::zeros({n, dim}, at::kFloat);
+    return out;
+  }
   float* pos = out.positions.data_ptr<float>();
   const int64_t frame = n * dim;
   if (kind == config::TrainConfig::Noise::Jitter) {
@@ -274,6 +279,26 @@ InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, dou
   }
   out.velocities = at::from_blob(w.data(), {n, dim}, at::kFloat).div(dt);
   return out;
+}
+
+std::vector<BatchItem> draw_batch(const config::TrainConfig& c, int64_t iteration,
+                                  const std::vector<scene::Scene>& scenes, const StepModel& model) {
+  std::seed_seq seq{static_cast<uint64_t>(c.seed), static_cast<uint64_t>(iteration)};
+  std::mt19937_64 rng(seq);
+  const auto window = static_cast<int64_t>(c.window.at(iteration)), wmax = static_cast<int64_t>(c.wmax.at(iteration));
+  const double noise_std = c.noise_std.value_or(0.05 * model.radius());
+  std::vector<BatchItem> batch(static_cast<std::size_t>(c.batch_size));
+  for (BatchItem& item : batch) {
+    item.sample = draw_sample(rng, scenes, wmax, window, model.input_frames());
+    item.noise = draw_noise(rng, c.noise, noise_std, model.input_frames(), item.sample.scene->particles(),
+                            item.sample.scene->dim, model.dt());
+    if (c.rotation_augmentation) {
+      const double a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);
+      item.rotation = at::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)},
+                                 at::kFloat).view({3, 3});
+    }
+  }
+  return batch;
 }
 
 void add_noise(SceneState& state, const InputNoise& noise) {
@@ -360,7 +385,7 @@ int train(const config::Config& given, const RunOptions& run) {
   for (const auto& s : scenes) scene::check_compatible(*model, s, config.file);
   if (c.rotation_augmentation && model->dim() != 3)
     throw std::runtime_error(config.file + ": train.rotation_augmentation rotates about the y axis: it needs 3D data");
-  torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(c.lr).eps(c.adam_eps));
+  torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(c.lr.at(0)).eps(c.adam_eps));
 
   // The run directory (rank 0): config.yaml (the effective config), metrics.csv, checkpoints/, model.
   int64_t start = 0;
@@ -414,7 +439,6 @@ int train(const config::Config& given, const RunOptions& run) {
 
   const SignalGuard signals;
   data::Progress bar(run.progress && lead, data::Progress::Unit::items, "it");
-  const double noise_std = c.noise_std.value_or(0.05 * model->radius());
   const auto t_begin = std::chrono::steady_clock::now();
   const auto log = [&](const std::string& line) {
     if (!lead) return;
@@ -424,28 +448,17 @@ int train(const config::Config& given, const RunOptions& run) {
   char buf[256];
   for (int64_t it = start; it < c.iterations; ++it) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double lr = c.learning_rate(it);
+    const double lr = c.lr.at(it);
     for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     const std::vector<double> weights = c.step_weights(it);
     const auto wmax = static_cast<int64_t>(c.wmax.at(it));
-    std::seed_seq seq{static_cast<uint64_t>(c.seed), static_cast<uint64_t>(it)};
-    std::mt19937_64 rng(seq);
+    // Every rank draws the whole global batch (so the random stream is the same) and computes its own share.
+    const std::vector<BatchItem> batch = draw_batch(c, it, scenes, *model);
 
     optimizer.zero_grad();
     double loss = 0, pre_steps = 0;
-    // Every rank draws the whole global batch (so the random stream is the same) and computes its own share.
-    for (int64_t b = 0; b < c.batch_size; ++b) {
-      const Sample sample = draw_sample(rng, scenes, wmax, int64_t(weights.size()), model->input_frames());
-      const InputNoise noise = draw_noise(rng, c.noise, noise_std, model->input_frames(), sample.scene->particles(),
-                                          sample.scene->dim, model->dt());
-      at::Tensor rotation;
-      if (c.rotation_augmentation) {
-        const double a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);
-        rotation = at::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)},
-                              at::kFloat).view({3, 3});
-      }
-      if (b % world != rank) continue;
-      const WindowLoss wl = window_loss(*model, sample, weights, noise, c, rotation);
+    for (std::size_t b = std::size_t(rank); b < batch.size(); b += std::size_t(world)) {
+      const WindowLoss wl = window_loss(*model, batch[b].sample, weights, batch[b].noise, c, batch[b].rotation);
       (wl.loss / double(c.batch_size)).backward();
       loss += wl.loss.item<double>() / double(c.batch_size);
       pre_steps += double(wl.pre_steps) / double(c.batch_size);

@@ -60,8 +60,20 @@ struct InputNoise {
 // reference). random_walk: K = max(frames - 1, 1) velocity increments of std / sqrt(K) each, summed into a
 // velocity noise w_1..w_K (std `std` at the last) and integrated into the positions: the oldest input frame
 // keeps 0 (for frames = 1 the implied previous frame), frame k gets w_1 + ... + w_k; velocities w_K / dt.
+// std 0: zero offsets (nothing is drawn).
 InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, double std, int frames, int64_t n,
                       int64_t dim, double dt);
+// One sample of a training batch with its input noise and its rotation (augmentation; undefined without).
+struct BatchItem {
+  Sample sample;
+  InputNoise noise;
+  at::Tensor rotation;
+};
+// The global batch of `iteration` (batch_size samples for the iteration's window and Wmax, noise_std or 0.05 *
+// the model's radius), drawn from a generator seeded by (seed, iteration): every rank and a resumed run draw
+// the same batch.
+std::vector<BatchItem> draw_batch(const config::TrainConfig& c, int64_t iteration,
+                                  const std::vector<scene::Scene>& scenes, const StepModel& model);
 // Adds the noise to a state read with `frames` input frames (positions, `previous`, velocities).
 void add_noise(SceneState& state, const InputNoise& noise);
 

@@ -1,6 +1,8 @@
-// The trainer (dmcf.md 3): schedules against hand tables, the loss, the pre-rollout's early stop, a training
-// step's gradient against float64 central differences, and `dmcf train` runs: the loss decreases, resume equals
-// an uninterrupted run, SIGINT writes a checkpoint, a non-finite loss stops, config errors name the key.
+// The trainer (dmcf.md 3): schedules against hand tables, the loss, the pre-rollout's early stop, the samples'
+// frames, the window loss's targets (a free fall) and weights, a training step's gradient against float64
+// central differences, and `dmcf train` runs: the loss decreases, metrics.csv follows the schedules and each
+// iteration replays from its checkpoint, resume equals an uninterrupted run, SIGINT writes a checkpoint, a
+// non-finite loss stops, config errors name the key.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 #include <sys/wait.h>
@@ -11,12 +13,16 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "config/config.h"
+#include "data/dataset.h"
 #include "models/dmcf.h"
 #include "models/model_file.h"
+#include "scene/scene.h"
 #include "train/trainer.h"
 #include "train_test_util.h"
 
@@ -41,16 +47,53 @@ std::vector<std::vector<double>> csv_rows(const fs::path& p) {
   return rows;
 }
 
+// A free fall integrated exactly as the models advect (semi-implicit Euler: v += dt g, x += dt v), so that a
+// model with zero corrections reproduces it frame by frame: a 4x4 block at spacing 0.05, no boundary.
+dmcf::scene::Scene free_fall(int64_t frames) {
+  dmcf::scene::Scene s;
+  s.name = "free-fall";
+  s.dim = 2;
+  s.dt = 0.0025;
+  s.gravity = at::tensor({0.0, -9.81}, at::kDouble);
+  at::Tensor x = at::stack(at::meshgrid({at::arange(4), at::arange(4)}, "ij"), -1).reshape({-1, 2}).to(at::kDouble) *
+                     0.05 + 0.4;
+  at::Tensor v = at::tensor({2.0, 1.0}, at::kDouble).expand({16, 2}).contiguous();
+  std::vector<at::Tensor> xs, vs;
+  for (int64_t t = 0; t < frames; ++t) {
+    xs.push_back(x);
+    vs.push_back(v);
+    v = v + s.dt * s.gravity;
+    x = x + s.dt * v;
+  }
+  s.positions = at::stack(xs).to(at::kFloat);
+  s.velocities = at::stack(vs).to(at::kFloat);
+  s.gravity = s.gravity.to(at::kFloat);
+  s.boundary = at::zeros({0, 2});
+  s.boundary_normals = at::zeros({0, 2});
+  return s;
+}
+
+// Reads a checkpoint's parameters (and Adam's state, when given an optimizer) into the model.
+void load_checkpoint(const fs::path& path, dmcf::StepModel& model, torch::optim::Adam* optimizer = nullptr) {
+  torch::serialize::InputArchive archive, params, state;
+  archive.load_from(path.string());
+  archive.read("model", params);
+  model.load(params);
+  if (!optimizer) return;
+  archive.read("optimizer", state);
+  optimizer->load(state);
+}
+
 }  // namespace
 
 TEST_CASE("train schedules: learning rate, window, fade-in weights and Wmax against hand tables", "[train]") {
   const dmcf::config::TrainConfig c;  // the WBC-SPH reference
-  CHECK(c.learning_rate(0) == 1e-3);
-  CHECK(c.learning_rate(19999) == 1e-3);
-  CHECK(c.learning_rate(20000) == 5e-4);
-  CHECK(c.learning_rate(44999) == Approx(1e-3 / 32));
-  CHECK(c.learning_rate(45000) == Approx(1e-3 / 64));
-  CHECK(c.learning_rate(49999) == Approx(1e-3 / 64));
+  CHECK(c.lr.at(0) == 1e-3);
+  CHECK(c.lr.at(19999) == 1e-3);
+  CHECK(c.lr.at(20000) == 5e-4);
+  CHECK(c.lr.at(44999) == Approx(1e-3 / 32));
+  CHECK(c.lr.at(45000) == Approx(1e-3 / 64));
+  CHECK(c.lr.at(49999) == Approx(1e-3 / 64));
   CHECK(c.wmax.at(9999) == 0);
   CHECK(c.wmax.at(10000) == 5);
   CHECK(c.wmax.at(20000) == 10);
@@ -138,6 +181,105 @@ TEST_CASE("input noise: DMCF jitter on the first frame, GNS random walk on the v
   const auto one = dmcf::train::draw_noise(rng, Noise::RandomWalk, std, 1, n, 2, dt);
   CHECK(((one.positions[0] - one.velocities * dt).abs().max().item<float>()) < 1e-9);
   CHECK(one.positions[0].std().item<double>() == Approx(std).epsilon(0.02));
+}
+
+TEST_CASE("draw_sample: starts, pre-rollouts and windows fit the scene, and every admissible one is drawn", "[train]") {
+  // Scenes of 6, 9 and 12 frames with velocities from frame 1; window 3, Wmax 4, one input frame.
+  std::vector<dmcf::scene::Scene> scenes(3);
+  for (std::size_t k = 0; k < scenes.size(); ++k) {
+    scenes[k].name = "s" + std::to_string(k);
+    scenes[k].positions = at::zeros({int64_t(6 + 3 * k), 2, 2});
+    scenes[k].first_frame = 1;
+  }
+  std::mt19937_64 rng(11);
+  std::map<std::tuple<std::string, int64_t, int64_t>, int> seen;
+  for (int k = 0; k < 6000; ++k) {
+    const dmcf::train::Sample s = dmcf::train::draw_sample(rng, scenes, 4, 3, 1);
+    REQUIRE(s.scene);
+    CHECK(s.window == 3);
+    CHECK(s.start >= 1);  // the first frame with a velocity
+    CHECK(s.pre_steps >= 0);
+    CHECK(s.pre_steps <= 4);
+    // The last target, frame start + pre_steps + window, is a frame of the scene.
+    CHECK(s.start + s.pre_steps + s.window <= s.scene->frames() - 1);
+    ++seen[{s.scene->name, s.start, s.pre_steps}];
+  }
+  // Every admissible (start, W) of every scene is drawn: W <= min(Wmax, frames - 1 - 1 - window), start from 1
+  // to frames - 1 - window - W (6 frames: W in 0..1; 9: 0..4; 12: 0..4).
+  int admissible = 0;
+  for (const auto& sc : scenes)
+    for (int64_t w = 0; w <= std::min<int64_t>(4, sc.frames() - 2 - 3); ++w)
+      for (int64_t t = 1; t <= sc.frames() - 1 - 3 - w; ++t, ++admissible) {
+        INFO(sc.name << " start " << t << " W " << w);
+        CHECK(seen.count({sc.name, t, w}) == 1);
+      }
+  CHECK(int(seen.size()) == admissible);
+  // W is uniform on 0..min(Wmax, room) for the scene drawn: the 12-frame scene's W = 0 and W = 4 equally often.
+  int w0 = 0, w4 = 0;
+  for (const auto& [key, n] : seen) {
+    if (std::get<0>(key) != "s2") continue;
+    if (std::get<2>(key) == 0) w0 += n;
+    if (std::get<2>(key) == 4) w4 += n;
+  }
+  CHECK(std::abs(w0 - w4) < 0.25 * (w0 + w4) / 2);
+
+  // A window that fills a scene exactly (frames 1..5 of 6 as 1 start + 4 targets) is drawn; one step more is not.
+  const std::vector<dmcf::scene::Scene> shortest = {scenes[0]};
+  const auto only = dmcf::train::draw_sample(rng, shortest, 4, 4, 1);
+  CHECK(only.start == 1);
+  CHECK(only.pre_steps == 0);
+  // Six input frames (GNS) start at frame 5 at the earliest.
+  for (int k = 0; k < 200; ++k) CHECK(dmcf::train::draw_sample(rng, scenes, 0, 1, 6).start >= 5);
+  CHECK_THROWS_WITH(dmcf::train::draw_sample(rng, shortest, 0, 5, 1),
+                    "no training trajectory is long enough for a window of 5 steps (s0 has 6 frames)");
+}
+
+TEST_CASE("window_loss with pre-rollout steps: a zero-correction model follows a free fall; the targets are frames "
+          "t+n+1", "[train]") {
+  const auto cfg = dmcf::config::parse_config(kModel, "tiny");
+  const dmcf::ModelPtr model = dmcf::build_model(cfg);
+  for (auto& p : model->parameters()) p.data().zero_();  // no corrections: the step is the advection
+  const dmcf::scene::Scene s = free_fall(12);
+  dmcf::config::TrainConfig c;
+  c.loss_gamma = 1;              // L = fac * mean(|d|^2 + 1e-9): 1e-6 per step when the frames line up
+  c.loss_neighbor_scale = 0;
+  c.max_density_error = 1e9;     // no early stop
+  const double floor = c.loss_fac * 1e-9;
+  // One frame apart the loss is 1000 * (dt |v|)^2 ~ 0.03: four orders above the floor.
+  const at::Tensor n = at::zeros({16}, at::kLong);
+  CHECK(dmcf::train::position_loss(s.positions[6], s.positions[5], n, c).item<double>() > 1e4 * floor);
+  for (const auto& [start, pre, window] : std::vector<std::tuple<int64_t, int64_t, int64_t>>{
+           {0, 0, 1}, {0, 3, 2}, {2, 4, 3}, {1, 7, 3}}) {
+    INFO("start " << start << " pre-rollout " << pre << " window " << window);
+    const std::vector<double> weights(std::size_t(window), 1.0);
+    const auto wl = dmcf::train::window_loss(*model, {&s, start, pre, window}, weights, {}, c);
+    CHECK(wl.pre_steps == pre);
+    CHECK(wl.loss.item<double>() == Approx(floor * double(window)).epsilon(0.01));
+  }
+}
+
+TEST_CASE("window_loss: the loss is the sum of the per-step losses times their weights", "[train]") {
+  at::manual_seed(5);
+  const auto cfg = dmcf::config::parse_config(kModel, "tiny");
+  const dmcf::ModelPtr model = dmcf::build_model(cfg);
+  {
+    at::NoGradGuard no_grad;
+    for (auto& p : model->parameters()) p.mul_(4);  // corrections that differ from step to step
+  }
+  const dmcf::scene::Scene s = free_fall(12);
+  const dmcf::config::TrainConfig c;
+  const dmcf::train::Sample sample{&s, 1, 2, 3};
+  const auto loss = [&](std::vector<double> w) {
+    return dmcf::train::window_loss(*model, sample, w, {}, c).loss.item<double>();
+  };
+  const double l0 = loss({1, 0, 0}), l1 = loss({0, 1, 0}), l2 = loss({0, 0, 1});
+  INFO("per-step losses " << l0 << " " << l1 << " " << l2);
+  CHECK(l0 > 0);
+  CHECK(l1 > 1.2 * l0);  // the error grows along the rollout
+  CHECK(l2 > 1.2 * l1);
+  CHECK(loss({0.5, 0.25, 2}) == Approx(0.5 * l0 + 0.25 * l1 + 2 * l2).epsilon(1e-5));
+  CHECK(loss({1, 1, 1}) == Approx(l0 + l1 + l2).epsilon(1e-5));
+  CHECK(loss({0, 0, 0}) == 0);
 }
 
 TEST_CASE("gns: statistics left out of the config come from the data set's metadata", "[train]") {
@@ -240,6 +382,93 @@ TEST_CASE("dmcf train: the loss decreases, the run directory has config, metrics
   fs::remove(cfg);
 }
 
+TEST_CASE("dmcf train: metrics.csv follows every schedule iteration by iteration, and each iteration replays from "
+          "its checkpoint", "[train]") {
+  const fs::path cfg = write_config("schedules.yaml",
+                                    "  iterations: 8\n  batch_size: 2\n  lr_values: [4e-3, 2e-3, 1e-3]\n"
+                                    "  lr_boundaries: [3, 6]\n  window: [1, 3]\n  window_boundaries: [4]\n"
+                                    "  time_blend: 4\n  wmax: [0, 2, 4]\n  wmax_boundaries: [2, 5]\n"
+                                    "  max_density_error: 1e9\n  checkpoint_every: 1\n  keep_checkpoints: 8\n"
+                                    "  validate_every: 0\n");
+  const fs::path run = temp("run-schedules");
+  fs::remove_all(run);
+  const auto [code, err] = run_dmcf("train --config " + cfg.string() + " --data " + tiny_data() + " --out " +
+                                    run.string() + " --threads 2");
+  INFO(err);
+  REQUIRE(code == 0);
+  // By hand, per 0-based iteration: lr 4e-3 -> 2e-3 at 3 -> 1e-3 at 6; window 1 -> 3 at 4 with steps 2 and 3
+  // fading in over 4 iterations (a = (it - 4 + 1) / 4, w = clip(a - k / 2)); Wmax 0 -> 2 at 2 -> 4 at 5.
+  struct Row {
+    double lr;
+    std::vector<double> weights;
+    int64_t wmax;
+  };
+  const std::vector<Row> table = {{4e-3, {1}, 0},           {4e-3, {1}, 0},          {4e-3, {1}, 2},
+                                  {2e-3, {1}, 2},           {2e-3, {1, 0.25, 0}, 2}, {2e-3, {1, 0.5, 0}, 4},
+                                  {1e-3, {1, 0.75, 0.25}, 4}, {1e-3, {1, 1, 0.5}, 4}};
+  const auto rows = csv_rows(run / "metrics.csv");
+  REQUIRE(rows.size() == table.size());
+  for (std::size_t it = 0; it < table.size(); ++it) {
+    INFO("iteration " << it);
+    CHECK(rows[it][0] == double(it + 1));
+    CHECK(rows[it][2] == Approx(table[it].lr).epsilon(1e-9));
+    CHECK(rows[it][3] == double(table[it].weights.size()));
+    CHECK(rows[it][4] == double(table[it].wmax));
+    CHECK(rows[it][5] <= double(table[it].wmax));
+  }
+
+  // Replays each iteration from the state before it (the seeded initial model, then the checkpoints) with the
+  // hand table's weights and learning rate: the logged loss and pre-rollout, and the parameters of the next
+  // checkpoint, come out.
+  const auto config = dmcf::config::load_config((run / "config.yaml").string());
+  const dmcf::data::DataSet ds = dmcf::data::open_dataset(tiny_data());
+  torch::manual_seed(uint64_t(config.train.seed));
+  const dmcf::ModelPtr model = dmcf::build_model(config);
+  const auto scenes = dmcf::scene::load_split(ds, config.data.train_split, {config.data.gravity, model->dim()});
+  torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(1).eps(config.train.adam_eps));
+  const auto checkpoint = [&](std::size_t done) {
+    char name[32];
+    std::snprintf(name, sizeof name, "iter-%08d.pt", int(done));
+    return run / "checkpoints" / name;
+  };
+  bool pre_rolled = false;
+  for (std::size_t it = 0; it < table.size(); ++it) {
+    INFO("iteration " << it);
+    if (it > 0) load_checkpoint(checkpoint(it), *model, &optimizer);
+    const auto batch = dmcf::train::draw_batch(config.train, int64_t(it), scenes, *model);
+    REQUIRE(batch.size() == 2);
+    optimizer.zero_grad();
+    double loss = 0, pre = 0;
+    for (const auto& item : batch) {
+      CHECK(item.sample.window == int64_t(table[it].weights.size()));
+      CHECK(item.sample.pre_steps <= table[it].wmax);
+      const auto wl = dmcf::train::window_loss(*model, item.sample, table[it].weights, item.noise, config.train,
+                                               item.rotation);
+      CHECK(wl.pre_steps == item.sample.pre_steps);  // no early stop below a density error of 1e9
+      (wl.loss / 2.0).backward();
+      loss += wl.loss.item<double>() / 2;
+      pre += double(wl.pre_steps) / 2;
+      pre_rolled = pre_rolled || wl.pre_steps > 0;
+    }
+    CHECK(rows[it][1] == Approx(loss).epsilon(1e-5));
+    CHECK(rows[it][5] == Approx(pre).margin(0.006));
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(table[it].lr);
+    optimizer.step();
+    const dmcf::ModelPtr next = dmcf::build_model(config);
+    load_checkpoint(checkpoint(it + 1), *next);
+    const auto expected = next->named_parameters();
+    for (const auto& p : model->named_parameters()) {
+      INFO(p.key());
+      const at::Tensor e = expected[p.key()];
+      CHECK((p.value() - e).abs().max().item<double>() <= 1e-6 * std::max(1.0, e.abs().max().item<double>()));
+    }
+  }
+  CHECK(pre_rolled);
+  fs::remove_all(run);
+  fs::remove(cfg);
+}
+
 TEST_CASE("dmcf train --resume continues bit-exactly", "[train]") {
   const std::string train = "  batch_size: 2\n  window: [1, 2]\n  window_boundaries: [3]\n  wmax: [0, 2]\n"
                             "  wmax_boundaries: [2]\n  checkpoint_every: 3\n  validate_every: 0\n  time_blend: 2\n";
@@ -330,4 +559,31 @@ TEST_CASE("train config: unknown keys name the nearest valid key, --set override
                     Catch::Contains("train.noise") && Catch::Contains("jitter or random_walk"));
   CHECK_THROWS_WITH(dmcf::config::parse_config(std::string(kModel), "c.yaml", {"iterations"}),
                     Catch::Contains("expected key.path=value"));
+}
+
+TEST_CASE("train config: the learning rate from lr_values and lr_boundaries, or from lr and lr_factor", "[train]") {
+  const auto lr = [](std::vector<std::string> set) {
+    return dmcf::config::parse_config(std::string(kModel), "c.yaml", set).train.lr;
+  };
+  // Explicit values (WaterRamps' last one is no halving).
+  const auto v = lr({"train.lr_values=[1e-3, 5e-4, 1e-5]", "train.lr_boundaries=[20000, 65000]"});
+  CHECK(v.values == std::vector<double>{1e-3, 5e-4, 1e-5});
+  CHECK(v.boundaries == std::vector<int64_t>{20000, 65000});
+  CHECK(v.at(19999) == 1e-3);
+  CHECK(v.at(20000) == 5e-4);
+  CHECK(v.at(64999) == 5e-4);
+  CHECK(v.at(65000) == 1e-5);
+  // lr times lr_factor at each boundary, at the default boundaries unless given.
+  CHECK(lr({"train.lr=4e-3", "train.lr_factor=0.25", "train.lr_boundaries=[10, 20]"}).values ==
+        std::vector<double>{4e-3, 1e-3, 2.5e-4});
+  CHECK(lr({"train.lr=2e-3"}).values == std::vector<double>{2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5});
+  CHECK(lr({"train.lr_boundaries=[400]"}).values == std::vector<double>{1e-3, 5e-4});
+  CHECK(lr({}).values == std::vector<double>{1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5, 1.5625e-5});
+  CHECK_THROWS_WITH(lr({"train.lr_values=[1e-3, 5e-4]", "train.lr=1e-3", "train.lr_boundaries=[5]"}),
+                    Catch::Contains("train.lr") && Catch::Contains("either lr_values or lr and lr_factor"));
+  CHECK_THROWS_WITH(lr({"train.lr_values=[1e-3, 5e-4]"}),
+                    Catch::Contains("train.lr_values") && Catch::Contains("one value more than lr_boundaries (6)"));
+  CHECK_THROWS_WITH(lr({"train.lr_values=[1e-3, 0]", "train.lr_boundaries=[5]"}),
+                    Catch::Contains("train.lr_values[1]") && Catch::Contains("> 0"));
+  CHECK_THROWS_WITH(lr({"train.lr_boundaries=[5, 3]"}), Catch::Contains("increasing iterations"));
 }
