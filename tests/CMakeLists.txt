@@ -16,7 +16,7 @@ function(dmcf_add_test name)
   catch_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
 endfunction()
 
-foreach(dir support ops modules models formats sph metrics render export train eval cli demo cuda bench)
+foreach(dir support ops modules models formats sph metrics render export config train eval cli demo cuda bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
