@@ -181,6 +181,15 @@ TEST_CASE("input noise: DMCF jitter on the first frame, GNS random walk on the v
   const auto one = dmcf::train::draw_noise(rng, Noise::RandomWalk, std, 1, n, 2, dt);
   CHECK(((one.positions[0] - one.velocities * dt).abs().max().item<float>()) < 1e-9);
   CHECK(one.positions[0].std().item<double>() == Approx(std).epsilon(0.02));
+  // std 0 (no noise) is zero offsets of the same shapes, nothing drawn (std::normal_distribution needs std > 0).
+  const std::mt19937_64 before = rng;
+  const auto none = dmcf::train::draw_noise(rng, Noise::RandomWalk, 0, 6, n, 2, dt);
+  CHECK(rng == before);
+  CHECK(none.positions.sizes() == at::IntArrayRef({6, n, 2}));
+  CHECK(none.positions.abs().max().item<float>() == 0);
+  REQUIRE(none.velocities.defined());
+  CHECK(none.velocities.abs().max().item<float>() == 0);
+  CHECK(dmcf::train::draw_noise(rng, Noise::Jitter, 0, 1, n, 2, dt).positions.abs().max().item<float>() == 0);
 }
 
 TEST_CASE("draw_sample: starts, pre-rollouts and windows fit the scene, and every admissible one is drawn", "[train]") {
