@@ -243,7 +243,7 @@ TEST_CASE("draw_sample: starts, pre-rollouts and windows fit the scene, and ever
                     "no training trajectory is long enough for a window of 5 steps (s0 has 6 frames)");
 }
 
-TEST_CASE("window_loss with pre-rollout steps: a zero-correction model follows a free fall; the targets are frames "
+TEST_CASE("window_loss with pre-rollout steps: a zero-correction model follows a free fall, the targets are frames "
           "t+n+1", "[train]") {
   const auto cfg = dmcf::config::parse_config(kModel, "tiny");
   const dmcf::ModelPtr model = dmcf::build_model(cfg);
