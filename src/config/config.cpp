@@ -21,7 +21,7 @@ void read_data(const YamlReader& r, const YAML::Node& n, DataConfig& d) {
   if (n["gravity"]) d.gravity = r.numbers(n["gravity"], "data.gravity");
 }
 
-// A schedule from `values_key` and `values_key`_boundaries; either may be left out (the default's is kept).
+// A schedule from the keys values_key and boundaries_key; either may be left out (the default's is kept).
 Schedule read_schedule(const YamlReader& r, const YAML::Node& n, const std::string& values_key,
                        const std::string& boundaries_key, Schedule s, bool integral) {
   const YAML::Node values = n[values_key], boundaries = n[boundaries_key];
