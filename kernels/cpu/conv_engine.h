@@ -147,6 +147,14 @@ void axis_chunk(const impl::FilterGeometry<T>& g, int axis, int n, const T* u, A
   const int size = g.size[axis];
   const bool align = g.align_corners;
   const T offset = g.offset[axis];
+  if (size == 1) {  // impl::axis_corners: one corner, cell 0
+    std::fill_n(out.i0, n, 0);
+    std::fill_n(out.i1, n, 0);
+    std::fill_n(out.w1, n, T(0));
+#pragma omp simd
+    for (int i = 0; i < n; ++i) out.w0[i] = impl::size_one_axis_weight<I>(align, offset, u[i]);
+    return;
+  }
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
     const impl::AxisCorners<T> a = impl::axis_corners_of<I>(size, align, offset, u[i]);
@@ -160,13 +168,6 @@ void axis_chunk(const impl::FilterGeometry<T>& g, int axis, int n, const T* u, A
 template <typename T>
 void axis_chunk(const impl::FilterGeometry<T>& g, int axis, int n, const T* u, AxisChunk<T>& out) {
   using impl::Interpolation;
-  if (g.size[axis] == 1) {  // impl::axis_corners: cell 0, weight 1
-    std::fill_n(out.i0, n, 0);
-    std::fill_n(out.i1, n, 0);
-    std::fill_n(out.w0, n, T(1));
-    std::fill_n(out.w1, n, T(0));
-    return;
-  }
   switch (g.interpolation) {
     case Interpolation::NearestNeighbor: return axis_chunk<Interpolation::NearestNeighbor>(g, axis, n, u, out);
     case Interpolation::Linear: return axis_chunk<Interpolation::Linear>(g, axis, n, u, out);

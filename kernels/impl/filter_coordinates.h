@@ -215,13 +215,27 @@ DMCF_HD AxisCorners<T> axis_corners_of(int s, bool align_corners, T offset, T u)
   }
 }
 
+// The weight of the one cell of an axis of size 1, where both corners of a linear mode lie on cell 0 or
+// outside the grid, so they merge into one corner. Nearest neighbour, linear (clamped to the edge) and aligned
+// corners (c = 0) give weight 1. linear_border without aligned corners has c = u + offset (|u| <= 1/2 inside
+// the filter): the corner on the far side of cell 0 reads the zero padding, which leaves cell 0 the weight
+// 1 - |c| of its own corner (0 once |c| >= 1), as in Open3D.
+template <Interpolation I, typename T>
+DMCF_HD T size_one_axis_weight(bool align_corners, T offset, T u) {
+  if (I != Interpolation::LinearBorder || align_corners) return T(1);
+  const AxisCorners<T> a = axis_corners_of<Interpolation::LinearBorder>(1, false, offset, u);
+  return a.weight[0] + a.weight[1];  // one of them is 0
+}
+
 template <typename T>
 DMCF_HD AxisCorners<T> axis_corners(const FilterGeometry<T>& g, int axis, T u) {
-  if (g.size[axis] == 1) {  // a size-1 axis (2D data) always maps to cell 0 with weight 1
+  if (g.size[axis] == 1) {  // a size-1 axis (2D data): one corner, cell 0
     AxisCorners<T> r;
     r.count = 1;
     r.index[0] = 0;
-    r.weight[0] = T(1);
+    r.weight[0] = g.interpolation == Interpolation::LinearBorder
+                      ? size_one_axis_weight<Interpolation::LinearBorder>(g.align_corners, g.offset[axis], u)
+                      : T(1);
     return r;
   }
   switch (g.interpolation) {

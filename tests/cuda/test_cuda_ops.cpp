@@ -1,7 +1,8 @@
 // The CUDA kernels of the dmcf operators against the CPU kernels (float64 unless said): cconv forward and both
 // gradients for every mapping x interpolation x align_corners x normalize x importance, ascc with its zero column
-// sum, radius_search rows, query_points and autograd through the CUDA kernels. Needs only the operator library
-// (tests/cuda/standalone builds it without the framework). Without a CUDA device each case warns and returns.
+// sum, kernel axes of size 1, radius_search rows, query_points and autograd through the CUDA kernels. Needs only
+// the operator library (tests/cuda/standalone builds it without the framework). Without a CUDA device each case
+// warns and returns.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
@@ -88,6 +89,27 @@ SelfNeighbors self_neighbors(const at::Tensor& pos, double radius) {
 }
 
 at::Tensor antisymmetric(const at::Tensor& half) { return at::cat({-at::flip(half, {0, 1, 2}), half}, 1); }
+
+// ascc forward and both gradients on the GPU against the CPU; returns the GPU's output (on the CPU).
+at::Tensor compare_ascc(const at::Tensor& filters, const at::Tensor& pos, const at::Tensor& extents,
+                        const at::Tensor& feats, const SelfNeighbors& nb, const at::Tensor& grad, bool align,
+                        const std::string& mapping, const std::string& interpolation, double tol) {
+  const auto run = [&](bool cuda) {
+    const auto d = [&](const at::Tensor& t) { return cuda ? gpu(t) : t; };
+    const at::Tensor out = dmcf::ops::ascc(d(filters), d(pos), d(extents), d(feats), d(nb.index), d(nb.importance),
+                                           d(nb.splits), align, mapping, interpolation);
+    const auto [gf, gw] = dmcf::ops::ascc_backward(d(grad), d(filters), d(pos), d(extents), d(feats), d(nb.index),
+                                                   d(nb.importance), d(nb.splits), align, mapping, interpolation, true,
+                                                   true);
+    return std::make_tuple(out.cpu(), gf.cpu(), gw.cpu());
+  };
+  const auto [out_cpu, gf_cpu, gw_cpu] = run(false);
+  const auto [out_gpu, gf_gpu, gw_gpu] = run(true);
+  DMCF_CHECK_CLOSE(out_gpu, out_cpu, tol);
+  DMCF_CHECK_CLOSE(gf_gpu, gf_cpu, tol);
+  DMCF_CHECK_CLOSE(gw_gpu, gw_cpu, tol);
+  return out_gpu;
+}
 
 }  // namespace
 
@@ -176,7 +198,7 @@ TEST_CASE("cuda cconv: inputs on different devices are refused naming the argume
                     Catch::Contains("out_positions") && Catch::Contains("device"));
 }
 
-TEST_CASE("cuda ascc: forward and gradients equal the CPU; the outputs sum to zero", "[cuda]") {
+TEST_CASE("cuda ascc: forward and gradients equal the CPU, and the outputs sum to zero", "[cuda]") {
   DMCF_REQUIRE_CUDA();
   at::manual_seed(6);
   const double radius = 0.15;
@@ -193,20 +215,8 @@ TEST_CASE("cuda ascc: forward and gradients equal the CPU; the outputs sum to ze
         for (const bool align : {false, true}) {
           INFO("dims " << dims << ", mapping " << mapping << ", interpolation " << interpolation << ", align_corners "
                        << align);
-          const auto run = [&](bool cuda) {
-            const auto d = [&](const at::Tensor& t) { return cuda ? gpu(t) : t; };
-            const at::Tensor out = dmcf::ops::ascc(d(filters), d(pos), d(extents), d(feats), d(nb.index),
-                                                   d(nb.importance), d(nb.splits), align, mapping, interpolation);
-            const auto [gf, gw] = dmcf::ops::ascc_backward(d(grad), d(filters), d(pos), d(extents), d(feats),
-                                                           d(nb.index), d(nb.importance), d(nb.splits), align,
-                                                           mapping, interpolation, true, true);
-            return std::make_tuple(out.cpu(), gf.cpu(), gw.cpu());
-          };
-          const auto [out_cpu, gf_cpu, gw_cpu] = run(false);
-          const auto [out_gpu, gf_gpu, gw_gpu] = run(true);
-          DMCF_CHECK_CLOSE(out_gpu, out_cpu, 1e-9);
-          DMCF_CHECK_CLOSE(gf_gpu, gf_cpu, 1e-9);
-          DMCF_CHECK_CLOSE(gw_gpu, gw_cpu, 1e-9);
+          const at::Tensor out_gpu =
+              compare_ascc(filters, pos, extents, feats, nb, grad, align, mapping, interpolation, 1e-9);
           if (align && interpolation != "nearest_neighbor") {  // a point-symmetric grid: antisymmetric pairs
             const double total = out_gpu.sum(0).abs().max().item<double>();
             const double scale = out_gpu.abs().sum().item<double>();
@@ -214,6 +224,31 @@ TEST_CASE("cuda ascc: forward and gradients equal the CPU; the outputs sum to ze
             CHECK(scale > 0);
             CHECK(total <= 1e-12 * scale);
           }
+        }
+  }
+}
+
+TEST_CASE("cuda cconv and ascc: kernel axes of size 1 on 3D data equal the CPU in every mode", "[cuda]") {
+  // On an axis of size 1 linear_border without aligned corners weighs cell 0 by max(0, 1 - |u + offset|) (the
+  // CPU's against the naive reference: tests/ops/test_size_one_axes.cpp); every mode must agree here.
+  DMCF_REQUIRE_CUDA();
+  at::manual_seed(9);
+  dmcf::test::Rng rng(9);
+  for (const std::array<int64_t, 3> dhw : {std::array<int64_t, 3>{1, 8, 8}, {4, 1, 4}, {4, 4, 1}, {1, 1, 8}}) {
+    INFO("kernel [" << dhw[0] << "," << dhw[1] << "," << dhw[2] << "]");
+    const Problem p = make_problem(120, 100, dhw, 3, 4, 0.3, true, rng);
+    const at::Tensor pos = dmcf::test::random_points(150, 3);
+    const SelfNeighbors nb = self_neighbors(pos, 0.25);
+    const at::Tensor filters = at::randn({dhw[0], dhw[1], dhw[2], 3, 2}, dmcf::test::f64());
+    const at::Tensor feats = at::randn({150, 3}, dmcf::test::f64());
+    const at::Tensor extents = at::full({1, 1}, 0.5, dmcf::test::f64());
+    const at::Tensor grad = at::randn({150, 2}, dmcf::test::f64());
+    for (const auto& mapping : dmcf::test::all_mappings())
+      for (const auto& interpolation : dmcf::test::all_interpolations())
+        for (const bool align : {false, true}) {
+          compare_cconv(p, {align, mapping, rng.coin(), interpolation}, 1e-9);
+          INFO("ascc, mapping " << mapping << ", interpolation " << interpolation << ", align_corners " << align);
+          compare_ascc(filters, pos, extents, feats, nb, grad, align, mapping, interpolation, 1e-9);
         }
   }
 }

@@ -9,6 +9,7 @@ dmcf_add_test(test_ops LABEL ops
     test_larger.cpp
     test_engine_paths.cpp
     test_corners.cpp
+    test_size_one_axes.cpp
     test_tiled_gemm.cpp
   LIBS dmcf_ops dmcf_test_support)
 # test_tiled_gemm calls the engine's header-only GEMM directly.

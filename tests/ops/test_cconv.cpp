@@ -129,9 +129,9 @@ TEST_CASE("cconv matches naive - 3D kernel 4x4x4", "[ops]") { sweep({4, 4, 4}, 1
 TEST_CASE("cconv matches naive - 3D kernel 2x3x4", "[ops]") { sweep({2, 3, 4}, 105); }
 
 TEST_CASE("cconv - a size-1 kernel axis ignores that coordinate", "[ops]") {
-  // Kernel [1,4,4] on 3D points: the z axis always maps to cell 0 with weight 1. With the identity mapping
-  // (separable per axis) the result must equal the one for the points projected onto z = 0; for every
-  // mapping it must match the reference.
+  // Kernel [1,4,4] on 3D points, aligned corners: the z axis maps to cell 0 with weight 1. With the identity
+  // mapping (separable per axis) the result must equal the one for the points projected onto z = 0; for
+  // every mapping it must match the reference. (Without aligned corners see test_size_one_axes.cpp.)
   at::manual_seed(7);
   const at::Tensor inp = random_points(40, 3).to(at::kFloat), out = random_points(20, 3).to(at::kFloat);
   EdgeList e = brute_force_neighbors(inp, out, 0.3, false);

@@ -90,7 +90,7 @@ inline EdgeList filter_edges(const EdgeList& e, const at::Tensor& keep, int64_t 
 
 // For nearest_neighbor, rounding at a tie c = k + 1/2 is ill-conditioned (a rounding difference flips the
 // cell). Drop the edges whose grid coordinate lies within `margin` of a tie (but not exactly on one: exact
-// ties, such as p = 0, are computed exactly in any precision).
+// ties, such as p = 0, are computed exactly in any precision). Axes of size 1 have no ties (one cell).
 inline at::Tensor well_conditioned_edges(const at::Tensor& rel_pos, const at::Tensor& ext,
                                          std::array<int64_t, 3> kernel_dhw, bool align_corners,
                                          const at::Tensor& offset, const std::string& mapping,
@@ -101,7 +101,8 @@ inline at::Tensor well_conditioned_edges(const at::Tensor& rel_pos, const at::Te
   const at::Tensor c = naive::grid_coordinates(u, kernel_dhw, align_corners, offset.to(at::kDouble));
   const at::Tensor frac = c - at::floor(c);
   const at::Tensor dist = (frac - 0.5).abs();  // distance to the nearest tie
-  const at::Tensor bad = dist.gt(0.0).logical_and(dist.lt(margin)).any(1);
+  const at::Tensor sized = at::tensor(std::vector<int64_t>{kernel_dhw[2], kernel_dhw[1], kernel_dhw[0]}).gt(1);
+  const at::Tensor bad = dist.gt(0.0).logical_and(dist.lt(margin)).logical_and(sized).any(1);
   return bad.logical_not();
 }
 

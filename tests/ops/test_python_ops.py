@@ -72,9 +72,7 @@ MAPPINGS = {"ball_to_cube_radial": map_radial, "ball_to_cube_volume_preserving":
             "identity": lambda p, e: p / e}
 
 
-def axis_corners(c, s, interp):
-    if s == 1:
-        return [(0, 1.0)]
+def axis_corners(c, s, interp):  # s == 1 included: the linear corners then lie on cell 0 or outside the grid
     if interp == "nearest_neighbor":
         i = int(math.floor(abs(c) + 0.5)) * (1 if c >= 0 else -1)  # half away from zero
         return [(min(max(i, 0), s - 1), 1.0)]
@@ -222,6 +220,15 @@ def main():
             want = cconv_loop(filters.numpy(), outp.numpy(), ext.numpy(), offset.numpy(), inp.numpy(),
                               feats.numpy(), ni, ns, align, "identity", interp, normalize=True)
             check(close(got.numpy(), want, 1e-12), f"cconv identity / {interp} align_corners={align} normalize")
+    # Kernel axes of size 1 on 3D points: there linear_border's zero border leaves cell 0 the weight 1 - |c|.
+    for shape in ((1, 4, 4), (4, 1, 4), (4, 4, 1), (1, 1, 4)):
+        w1 = torch.randn(*shape, 2, 5, dtype=torch.float64)
+        for mapping in MAPPINGS:
+            got = ops.cconv(w1, outp, ext, offset, inp, feats, empty, nidx, empty, nsplits, align_corners=False,
+                            coordinate_mapping=mapping, interpolation="linear_border")
+            want = cconv_loop(w1.numpy(), outp.numpy(), ext.numpy(), offset.numpy(), inp.numpy(), feats.numpy(),
+                              ni, ns, False, mapping, "linear_border")
+            check(close(got.numpy(), want, 1e-12), f"cconv kernel {list(shape)} {mapping} / linear_border")
     # Corners computed once and handed to cconv change nothing.
     cells, weights = ops.conv_corners(list(filters.shape[:3]), outp, ext, offset, inp, empty, nidx, empty, nsplits,
                                       align_corners=True, coordinate_mapping="ball_to_cube_volume_preserving")

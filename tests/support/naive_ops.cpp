@@ -20,7 +20,8 @@ Interp parse_interpolation(const std::string& s) {
   TORCH_CHECK(false, "naive: unknown interpolation '", s, "'");
 }
 
-// (index [E, n] int64, weight [E, n]) of one axis of size S at grid coordinate c [E] (cconv.md 1.3).
+// (index [E, n] int64, weight [E, n]) of one axis of size S at grid coordinate c [E] (cconv.md 1.3). The
+// formulas hold for S = 1 as they stand: both linear corners then lie on cell 0 or outside the grid.
 struct Axis {
   at::Tensor index;
   at::Tensor weight;
@@ -28,9 +29,6 @@ struct Axis {
 
 Axis axis_corners(const at::Tensor& c, int64_t S, Interp interp) {
   const int64_t E = c.size(0);
-  if (S == 1) {  // a size-1 axis always maps to cell 0 with weight 1
-    return {at::zeros({E, 1}, c.options().dtype(at::kLong)), at::ones({E, 1}, c.options())};
-  }
   const double smax = static_cast<double>(S - 1);
   switch (interp) {
     case Interp::Nearest: {
@@ -144,9 +142,7 @@ at::Tensor grid_coordinates(const at::Tensor& u, std::array<int64_t, 3> kernel_d
   for (int a = 0; a < 3; ++a) {
     const int64_t S = size_xyz[a];
     const at::Tensor ua = u.select(1, a);
-    if (S == 1) {
-      cs.push_back(at::zeros_like(ua));
-    } else if (align_corners) {
+    if (align_corners) {
       cs.push_back((ua + 0.5) * static_cast<double>(S - 1));
     } else {
       const double shift = static_cast<double>(S / 2) - (S % 2 == 0 ? 0.5 : 0.0);

@@ -18,8 +18,9 @@ namespace dmcf::naive {
 
 // Interpolation corners of the relative positions rel_pos [E, 3] (x_i - x_o) with per-edge extents
 // ext [E, 3] on a kernel grid of size (D, H, W): cell [E, C] int64 (k = z*H*W + y*W + x, x fastest) and
-// weight [E, C] in rel_pos' dtype. C = product over the axes of (1 if the size is 1 or the interpolation is
-// nearest_neighbor, else 2). offset is (x, y, z) in voxel units, used only when align_corners is false.
+// weight [E, C] in rel_pos' dtype. C = 1 for nearest_neighbor, else 8: two corners on every axis, a size-1
+// axis included (both on cell 0 or outside the grid). offset is (x, y, z) in voxel units, used only when
+// align_corners is false.
 struct Corners {
   at::Tensor cell;
   at::Tensor weight;
@@ -31,8 +32,8 @@ Corners filter_corners(const at::Tensor& rel_pos, const at::Tensor& ext, std::ar
 // The mapping of cconv.md 1.1: rel_pos [E, 3] and ext [E, 3] -> u [E, 3] in [-0.5, 0.5]^3.
 at::Tensor map_to_unit_cube(const at::Tensor& rel_pos, const at::Tensor& ext, const std::string& mapping);
 
-// Continuous grid coordinates c [E, 3] (x, y, z) of cconv.md 1.2 for mapped positions u [E, 3]; size-1 axes
-// are reported as 0. Tests use it to keep nearest-neighbour rounding away from ties.
+// Continuous grid coordinates c [E, 3] (x, y, z) of cconv.md 1.2 for mapped positions u [E, 3], on every
+// axis (size 1 too). Tests use it to keep nearest-neighbour rounding away from ties.
 at::Tensor grid_coordinates(const at::Tensor& u, std::array<int64_t, 3> kernel_dhw, bool align_corners,
                             const at::Tensor& offset);
 
