@@ -1,10 +1,11 @@
 // The CUDA kernels of the dmcf operators against the CPU kernels (float64 unless said): cconv forward and both
 // gradients for every mapping x interpolation x align_corners x normalize x importance, ascc with its zero column
-// sum, kernel axes of size 1, radius_search rows, query_points and autograd through the CUDA kernels. Needs only
-// the operator library (tests/cuda/standalone builds it without the framework). Without a CUDA device each case
-// warns and returns.
+// sum, kernel axes of size 1, double backward, radius_search rows, query_points and autograd through the CUDA
+// kernels. Needs only the operator library (tests/cuda/standalone builds it without the framework). Without a
+// CUDA device each case warns and returns.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
+#include <torch/autograd.h>
 #include <torch/torch.h>
 
 #include <array>
@@ -250,6 +251,43 @@ TEST_CASE("cuda cconv and ascc: kernel axes of size 1 on 3D data equal the CPU i
           INFO("ascc, mapping " << mapping << ", interpolation " << interpolation << ", align_corners " << align);
           compare_ascc(filters, pos, extents, feats, nb, grad, align, mapping, interpolation, 1e-9);
         }
+  }
+}
+
+TEST_CASE("cuda cconv and ascc: double backward equals the CPU's", "[cuda]") {
+  // The gradients of M = <dW, S_w> + <df, S_f>, with (dW, df) the gradients of <out, G>, w.r.t. W, f and G.
+  DMCF_REQUIRE_CUDA();
+  at::manual_seed(10);
+  dmcf::test::Rng rng(10);
+  const Problem p = make_problem(100, 80, {3, 3, 3}, 3, 4, 0.3, true, rng);
+  const at::Tensor pos = dmcf::test::random_points(120, 3);
+  const SelfNeighbors nb = self_neighbors(pos, 0.25);
+  const at::Tensor ascc_features = at::randn({120, 3}, dmcf::test::f64());
+  const at::Tensor ascc_grad = at::randn({120, 4}, dmcf::test::f64());
+  const at::Tensor ext = at::full({1, 1}, 0.5, dmcf::test::f64());
+  const at::Tensor S_w = at::randn(p.filters.sizes(), dmcf::test::f64());
+  const at::Tensor S_f = at::randn(p.features.sizes(), dmcf::test::f64()), S_a = at::randn({120, 3}, dmcf::test::f64());
+  const Settings s{false, "ball_to_cube_volume_preserving", true, "linear_border"};
+  const auto second = [&](bool cuda, bool ascc) {
+    const auto d = [&](const at::Tensor& t) { return cuda ? gpu(t) : t; };
+    const at::Tensor w = d(p.filters).detach().requires_grad_(true);
+    const at::Tensor f = d(ascc ? ascc_features : p.features).detach().requires_grad_(true);
+    const at::Tensor G = d(ascc ? ascc_grad : p.grad).detach().requires_grad_(true);
+    const at::Tensor out =
+        ascc ? dmcf::ops::ascc(w, d(pos), d(ext), f, d(nb.index), d(nb.importance), d(nb.splits), true,
+                               "ball_to_cube_volume_preserving", "linear")
+             : dmcf::ops::cconv(w, d(p.out_pos), d(p.extents), d(p.offset), d(p.inp_pos), f, d(p.inp_importance),
+                                d(p.index), d(p.importance), d(p.splits), s.align_corners, s.mapping, s.normalize,
+                                s.interpolation);
+    const auto first = torch::autograd::grad({out}, {w, f}, {G}, true, true);
+    const at::Tensor M = (first[0] * d(S_w)).sum() + (first[1] * d(ascc ? S_a : S_f)).sum();
+    const auto r = torch::autograd::grad({M}, {w, f, G});
+    return std::vector<at::Tensor>{r[0].cpu(), r[1].cpu(), r[2].cpu()};
+  };
+  for (const bool ascc : {false, true}) {
+    INFO((ascc ? "ascc" : "cconv"));
+    const auto want = second(false, ascc), got = second(true, ascc);
+    for (int i = 0; i < 3; ++i) DMCF_CHECK_CLOSE(got[i], want[i], 1e-9);
   }
 }
 

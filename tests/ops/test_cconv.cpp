@@ -1,6 +1,7 @@
 // dmcf::ops::cconv against the naive reference (every option combination) and against conv3d (cconv.md 1.6).
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
+#include <torch/autograd.h>
 
 #include <sstream>
 #include <string>
@@ -330,8 +331,8 @@ TEST_CASE("cconv - empty outputs or inputs or edge lists give zeros of the right
   }
 }
 
-TEST_CASE("cconv and ascc - bfloat16 products are opt-in, forward only, close to float32, and refused where "
-          "the build lacks them", "[ops]") {
+TEST_CASE("cconv and ascc - bfloat16 products are opt-in, forward only (no double backward), close to float32, "
+          "and refused where the build lacks them", "[ops]") {
   struct Float32Again {  // later tests run in float32 whatever happens here
     ~Float32Again() { dmcf::ops::set_matmul_precision("float32"); }
   } restore;
@@ -372,6 +373,18 @@ TEST_CASE("cconv and ascc - bfloat16 products are opt-in, forward only, close to
     dmcf::ops::set_matmul_precision("bfloat16");
     CHECK(dmcf::ops::matmul_precision() == "bfloat16");
     const Results bf16 = run();
+    {  // a second derivative would take one term from the bfloat16 products: refused
+      const at::Tensor w = filters.clone().requires_grad_(true);
+      const at::Tensor outs[2] = {
+          dmcf::ops::cconv(w, pts, ext, zero, pts, features, none, e.index, none, e.row_splits, true, mapping),
+          dmcf::ops::ascc(w, pts, ext, features, e.index, none, e.row_splits, true, mapping, "linear")};
+      for (const at::Tensor& out : outs) {
+        const at::Tensor G = at::randn(out.sizes()).requires_grad_(true);
+        const at::Tensor dw = torch::autograd::grad({out}, {w}, {G}, true, true)[0];
+        CHECK_THROWS_WITH(torch::autograd::grad({dw.sum()}, {G}),
+                          Catch::Contains("double backward") && Catch::Contains("expected matmul precision"));
+      }
+    }
     dmcf::ops::set_matmul_precision("float32");
     for (const auto& [name, got, want] : {std::tuple<const char*, at::Tensor, at::Tensor>{"cconv", bf16.cconv, f32.cconv},
                                           {"ascc", bf16.ascc, f32.ascc}}) {

@@ -1,7 +1,9 @@
 // Gradients of cconv and ascc w.r.t. features and filters: against central finite differences (float64)
-// and against ordinary autograd through the naive reference (float32).
+// and against ordinary autograd through the naive reference (float32); second derivatives (the gradients of
+// a loss of the gradients) against finite differences.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
+#include <torch/autograd.h>
 
 #include <functional>
 #include <sstream>
@@ -161,6 +163,47 @@ void check_against_naive_autograd(const Problem& p) {
 
 const std::vector<std::array<int64_t, 3>> kGradKernels = {{1, 4, 4}, {4, 4, 4}, {2, 3, 4}};
 
+// A loss of the first gradients, as gradient penalties are: with (dW, df) the gradients of <op(W, f), G>,
+// M(W, f, G) = <dW, S_w> + <df, S_f>. Evaluated from a first-order backward (create_graph as given: true
+// leaves M differentiable).
+struct GradientLoss {
+  Fn op;
+  at::Tensor S_w, S_f;
+
+  at::Tensor operator()(const at::Tensor& w, const at::Tensor& f, const at::Tensor& G, bool create_graph) const {
+    const at::Tensor out = op(w, f);
+    const auto d = torch::autograd::grad({out}, {w, f}, {G}, /*retain_graph=*/true, create_graph);
+    return (d[0] * S_w).sum() + (d[1] * S_f).sum();
+  }
+};
+
+// dM/dW, dM/df and dM/dG by double backward against central finite differences of M (M is linear in each
+// argument alone, so the differences are exact up to rounding).
+void check_double_backward(const Problem& p) {
+  INFO(p.name);
+  const at::Tensor G0 = at::randn(p.op(p.filters, p.features).sizes(), f64());
+  const GradientLoss M{p.op, at::randn(p.filters.sizes(), f64()), at::randn(p.features.sizes(), f64())};
+  const at::Tensor w = p.filters.detach().clone().requires_grad_(true);
+  const at::Tensor f = p.features.detach().clone().requires_grad_(true);
+  const at::Tensor G = G0.clone().requires_grad_(true);
+  const auto got = torch::autograd::grad({M(w, f, G, true)}, {w, f, G});
+  const auto value = [&](const at::Tensor& wv, const at::Tensor& fv, const at::Tensor& Gv) {
+    return M(wv.detach().requires_grad_(true), fv.detach().requires_grad_(true), Gv, false).item<double>();
+  };
+  const double eps = 1e-3;
+  const at::Tensor want[3] = {
+      finite_differences([&](const at::Tensor& x) { return value(x, p.features, G0); }, p.filters, eps),
+      finite_differences([&](const at::Tensor& x) { return value(p.filters, x, G0); }, p.features, eps),
+      finite_differences([&](const at::Tensor& x) { return value(p.filters, p.features, x); }, G0, eps)};
+  const char* names[3] = {"d filters", "d features", "d output gradient"};
+  for (int i = 0; i < 3; ++i) {
+    INFO(names[i]);
+    REQUIRE(got[i].defined());
+    DMCF_CHECK_CLOSE(got[i], want[i], 1e-8);
+    CHECK(want[i].abs().max().item<double>() > 0.0);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("cconv gradients match finite differences in float64", "[ops]") {
@@ -251,4 +294,55 @@ TEST_CASE("cconv and ascc backward with no edges give zero gradients", "[ops]") 
   CHECK(f.grad().sizes() == f.sizes());
   CHECK(w.grad().abs().max().item<float>() == 0.0f);
   CHECK(f.grad().abs().max().item<float>() == 0.0f);
+}
+
+TEST_CASE("cconv double backward matches finite differences in float64", "[ops]") {
+  at::manual_seed(51);
+  check_double_backward(cconv_problem({2, 3, 4}, at::kDouble, "ball_to_cube_volume_preserving", "linear", false, true,
+                                      true));
+  check_double_backward(cconv_problem({1, 4, 4}, at::kDouble, "ball_to_cube_radial", "linear_border", false, false,
+                                      false));
+  check_double_backward(cconv_problem({3, 3, 3}, at::kDouble, "identity", "nearest_neighbor", true, false, true));
+  {  // corners computed once by conv_corners and given to cconv
+    Problem p;
+    const at::Tensor inp = random_points(24, 3), out = random_points(16, 3);
+    const EdgeList e = brute_force_neighbors(inp, out, 0.33, false);
+    const at::Tensor ext = at::full({1, 1}, 0.5, f64()), off = at::zeros({3}, f64());
+    const at::Tensor none = empty_importance(at::kDouble);
+    const dmcf::ops::Corners corners = dmcf::ops::conv_corners(
+        {3, 3, 3}, out, ext, off, inp, none, e.index, none, e.row_splits, true, "ball_to_cube_radial", true, "linear");
+    p.filters = at::randn({3, 3, 3, 2, 2}, f64());
+    p.features = at::randn({24, 2}, f64());
+    p.op = [=](const at::Tensor& w, const at::Tensor& f) {
+      return dmcf::ops::cconv(w, out, ext, off, inp, f, none, e.index, none, e.row_splits, true,
+                              "ball_to_cube_radial", true, "linear", corners);
+    };
+    p.name = "cconv kernel [3,3,3] ball_to_cube_radial linear align_corners=1 normalize=1, corners given";
+    check_double_backward(p);
+  }
+}
+
+TEST_CASE("ascc double backward matches finite differences in float64", "[ops]") {
+  at::manual_seed(53);
+  check_double_backward(ascc_problem({1, 4, 4}, at::kDouble, "ball_to_cube_volume_preserving", "linear", true, true));
+  check_double_backward(ascc_problem({2, 3, 4}, at::kDouble, "identity", "linear_border", false, false));
+}
+
+TEST_CASE("cconv and ascc double backward from one argument: only the terms that depend on it", "[ops]") {
+  // Filters constant: df = A(W)^T G does not depend on f, so the second derivative of <df, S> w.r.t. f is zero
+  // and w.r.t. G is A(W) S = op(W, S).
+  at::manual_seed(54);
+  for (const Problem& p : {cconv_problem({2, 3, 4}, at::kDouble, "ball_to_cube_radial", "linear", false, true, true),
+                           ascc_problem({2, 3, 4}, at::kDouble, "identity", "linear", true, true)}) {
+    INFO(p.name);
+    const at::Tensor f = p.features.detach().clone().requires_grad_(true);
+    const at::Tensor out = p.op(p.filters, f);
+    const at::Tensor G = at::randn(out.sizes(), f64()).requires_grad_(true);
+    const at::Tensor df = torch::autograd::grad({out}, {f}, {G}, true, true)[0];
+    const at::Tensor S = at::randn(df.sizes(), f64());
+    const auto second = torch::autograd::grad({(df * S).sum()}, {f, G}, {}, c10::nullopt, false, /*allow_unused=*/true);
+    CHECK((!second[0].defined() || second[0].abs().max().item<double>() == 0.0));
+    REQUIRE(second[1].defined());
+    DMCF_CHECK_CLOSE(second[1], p.op(p.filters, S), 1e-12);
+  }
 }

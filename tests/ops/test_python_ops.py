@@ -251,6 +251,24 @@ def main():
         ok = False
     check(ok, "cconv gradcheck (features and filters)")
 
+    # Double backward: the gradients are bilinear in (output gradient, filters) and (output gradient, features),
+    # and differentiate through the same operators again.
+    def gradgrad(fn, inputs, what):
+        try:
+            ok = torch.autograd.gradgradcheck(fn, inputs, eps=1e-6, atol=1e-8, rtol=1e-6)
+        except Exception as e:  # gradgradcheck raises on mismatch
+            print(e)
+            ok = False
+        check(ok, what)
+
+    w2 = torch.randn(2, 2, 3, 2, 3, dtype=torch.float64, requires_grad=True)
+    for mapping, interp, align, normalize in (("ball_to_cube_volume_preserving", "linear", False, True),
+                                              ("ball_to_cube_radial", "linear_border", False, False),
+                                              ("identity", "nearest_neighbor", True, False)):
+        gradgrad(lambda w_, f_, m=mapping, i=interp, a=align, n=normalize: ops.cconv(
+            w_, outp, ext, offset, inp, f_, empty, nidx, empty, nsplits, a, m, n, i), (w2, f),
+            f"cconv gradgradcheck {mapping} / {interp} align_corners={align} normalize={normalize}")
+
     # ---- ascc: defaults, numeric case, momentum -----------------------------------------------------------
     pos = torch.rand(25, 3, dtype=torch.float64)
     pos[:, 2] = 0
@@ -283,6 +301,19 @@ def main():
                 cell.append(axis_corners((u[ax] + 0.5) * (s - 1), s, "nearest_neighbor")[0][0])
             want[i] += win[k].item() * (A[i] + A[j]) @ K[cell[2], cell[1], cell[0]]
     check(close(out.numpy(), want, 1e-12), "ascc identity / nearest_neighbor against a numpy loop")
+    # Gradients and double backward
+    hw = half[:, :2].clone().requires_grad_(True)  # a smaller kernel: [1, 4, 8] full
+    fa = af.clone().requires_grad_(True)
+    for interp, align in (("linear", True), ("linear_border", False)):
+        fn = lambda h_, f_, i=interp, a=align: ops.ascc(torch.cat([-torch.flip(h_, [0, 1, 2]), h_], 1), pos, aext, f_,
+                                                        aidx, win, asplits, a, "ball_to_cube_volume_preserving", i)
+        try:
+            ok = torch.autograd.gradcheck(fn, (hw, fa), eps=1e-6, atol=1e-8, rtol=1e-6)
+        except Exception as e:
+            print(e)
+            ok = False
+        check(ok, f"ascc gradcheck {interp} align_corners={align}")
+        gradgrad(fn, (hw, fa), f"ascc gradgradcheck {interp} align_corners={align}")
 
     # ---- query_points --------------------------------------------------------------------------------------
     qp_pos = torch.rand(30, 3)
