@@ -72,9 +72,7 @@ MAPPINGS = {"ball_to_cube_radial": map_radial, "ball_to_cube_volume_preserving":
             "identity": lambda p, e: p / e}
 
 
-def axis_corners(c, s, interp):
-    if s == 1:
-        return [(0, 1.0)]
+def axis_corners(c, s, interp):  # s == 1 included: the linear corners then lie on cell 0 or outside the grid
     if interp == "nearest_neighbor":
         i = int(math.floor(abs(c) + 0.5)) * (1 if c >= 0 else -1)  # half away from zero
         return [(min(max(i, 0), s - 1), 1.0)]
@@ -222,6 +220,15 @@ def main():
             want = cconv_loop(filters.numpy(), outp.numpy(), ext.numpy(), offset.numpy(), inp.numpy(),
                               feats.numpy(), ni, ns, align, "identity", interp, normalize=True)
             check(close(got.numpy(), want, 1e-12), f"cconv identity / {interp} align_corners={align} normalize")
+    # Kernel axes of size 1 on 3D points: there linear_border's zero border leaves cell 0 the weight 1 - |c|.
+    for shape in ((1, 4, 4), (4, 1, 4), (4, 4, 1), (1, 1, 4)):
+        w1 = torch.randn(*shape, 2, 5, dtype=torch.float64)
+        for mapping in MAPPINGS:
+            got = ops.cconv(w1, outp, ext, offset, inp, feats, empty, nidx, empty, nsplits, align_corners=False,
+                            coordinate_mapping=mapping, interpolation="linear_border")
+            want = cconv_loop(w1.numpy(), outp.numpy(), ext.numpy(), offset.numpy(), inp.numpy(), feats.numpy(),
+                              ni, ns, False, mapping, "linear_border")
+            check(close(got.numpy(), want, 1e-12), f"cconv kernel {list(shape)} {mapping} / linear_border")
     # Corners computed once and handed to cconv change nothing.
     cells, weights = ops.conv_corners(list(filters.shape[:3]), outp, ext, offset, inp, empty, nidx, empty, nsplits,
                                       align_corners=True, coordinate_mapping="ball_to_cube_volume_preserving")
@@ -243,6 +250,24 @@ def main():
         print(e)
         ok = False
     check(ok, "cconv gradcheck (features and filters)")
+
+    # Double backward: the gradients are bilinear in (output gradient, filters) and (output gradient, features),
+    # and differentiate through the same operators again.
+    def gradgrad(fn, inputs, what):
+        try:
+            ok = torch.autograd.gradgradcheck(fn, inputs, eps=1e-6, atol=1e-8, rtol=1e-6)
+        except Exception as e:  # gradgradcheck raises on mismatch
+            print(e)
+            ok = False
+        check(ok, what)
+
+    w2 = torch.randn(2, 2, 3, 2, 3, dtype=torch.float64, requires_grad=True)
+    for mapping, interp, align, normalize in (("ball_to_cube_volume_preserving", "linear", False, True),
+                                              ("ball_to_cube_radial", "linear_border", False, False),
+                                              ("identity", "nearest_neighbor", True, False)):
+        gradgrad(lambda w_, f_, m=mapping, i=interp, a=align, n=normalize: ops.cconv(
+            w_, outp, ext, offset, inp, f_, empty, nidx, empty, nsplits, a, m, n, i), (w2, f),
+            f"cconv gradgradcheck {mapping} / {interp} align_corners={align} normalize={normalize}")
 
     # ---- ascc: defaults, numeric case, momentum -----------------------------------------------------------
     pos = torch.rand(25, 3, dtype=torch.float64)
@@ -276,6 +301,19 @@ def main():
                 cell.append(axis_corners((u[ax] + 0.5) * (s - 1), s, "nearest_neighbor")[0][0])
             want[i] += win[k].item() * (A[i] + A[j]) @ K[cell[2], cell[1], cell[0]]
     check(close(out.numpy(), want, 1e-12), "ascc identity / nearest_neighbor against a numpy loop")
+    # Gradients and double backward
+    hw = half[:, :2].clone().requires_grad_(True)  # a smaller kernel: [1, 4, 8] full
+    fa = af.clone().requires_grad_(True)
+    for interp, align in (("linear", True), ("linear_border", False)):
+        fn = lambda h_, f_, i=interp, a=align: ops.ascc(torch.cat([-torch.flip(h_, [0, 1, 2]), h_], 1), pos, aext, f_,
+                                                        aidx, win, asplits, a, "ball_to_cube_volume_preserving", i)
+        try:
+            ok = torch.autograd.gradcheck(fn, (hw, fa), eps=1e-6, atol=1e-8, rtol=1e-6)
+        except Exception as e:
+            print(e)
+            ok = False
+        check(ok, f"ascc gradcheck {interp} align_corners={align}")
+        gradgrad(fn, (hw, fa), f"ascc gradgradcheck {interp} align_corners={align}")
 
     # ---- query_points --------------------------------------------------------------------------------------
     qp_pos = torch.rand(30, 3)
