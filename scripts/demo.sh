@@ -47,22 +47,7 @@ trap 'echo "demo.sh: failed; partial results in $work" >&2' ERR
 recipe=configs/data/demo.yaml
 sets=()
 if [ "$tiny" = 1 ]; then
-  recipe="$work/tiny_data.yaml"
-  cat > "$recipe" <<'YAML'
-name: demo_tiny
-dim: 2
-seed: 1
-frames: 24
-frame_dt: 0.0025
-solver: {spacing: 0.01, sound_speed: 55, artificial_viscosity: 0.1}
-random:
-  splits: {train: 1, valid: 1, test: 1}
-  fluids: [1, 1]
-  fluid_size: [0.08, 0.1]
-  obstacles: [0, 0]
-  gravity: [0, 14.715]
-  min_particles: 20
-YAML
+  recipe=configs/data/tiny.yaml
   sets=(--set train.iterations=3 --set train.validation_steps=5 --set train.checkpoint_every=3)
   [ -n "$data" ] || data="$work/data"
 fi

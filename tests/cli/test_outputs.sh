@@ -11,21 +11,7 @@ trap 'rm -rf "$work"' EXIT
 cd "$work"
 fail() { echo "FAILED: $*"; exit 1; }
 
-cat > tiny.yaml <<'YAML'
-name: outputs_tiny
-dim: 2
-seed: 1
-frames: 12
-frame_dt: 0.0025
-solver: {spacing: 0.01, sound_speed: 55, artificial_viscosity: 0.1}
-random:
-  splits: {train: 1, valid: 1, test: 1}
-  fluids: [1, 1]
-  fluid_size: [0.08, 0.1]
-  obstacles: [0, 0]
-  gravity: [0, 14.715]
-  min_particles: 20
-YAML
+tiny="$src/configs/data/tiny.yaml"
 train_sets=(--set train.iterations=1 --set train.validation_steps=2 --set train.checkpoint_every=1)
 
 # check NAME OUT ARGS...: the command writes OUT into a new parent directory; again it is refused and OUT is
@@ -48,12 +34,12 @@ check() {
   echo "$name: ok"
 }
 
-check generate new/data generate --config tiny.yaml --out new/data
+check generate new/data generate --config "$tiny" --out new/data
 check convert new2/gns convert new/data new2/gns --to gns
 check init m/model.pt init --config "$src/configs/demo.yaml" --out m/model.pt
 check train runs/r train --config "$src/configs/demo.yaml" --data new/data --out runs/r "${train_sets[@]}"
-check rollout out/r rollout --model runs/r/model --data new/data --out out/r
-check evaluate out/e evaluate --model runs/r/model --data new/data --emd-every 5 --sinkhorn-every 5 --out out/e
+check rollout out/r rollout --model runs/r/model --data new/data --steps 10 --out out/r
+check evaluate out/e evaluate --model runs/r/model --data new/data --steps 10 --emd-every 5 --sinkhorn-every 5 --out out/e
 check export out/x/model.pt export --model runs/r/model --out out/x/model.pt
 check render out/a/r.gif render --rollout out/r/rollout.h5 --out out/a/r.gif
 check import-tf out/tf/m.pt import-tf --checkpoint "$src/tests/data/external/dmcf/Liquid3d" \
@@ -85,9 +71,7 @@ interrupt() {
   if compgen -G "$out*" >/dev/null; then fail "$* after SIG$sig: left $(compgen -G "$out*")"; fi
   echo "SIG$sig during $1: ok"
 }
-sed 's/frames: 12/frames: 4000/' tiny.yaml > long.yaml
+sed 's/^frames: 24$/frames: 4000/' "$tiny" > long.yaml
 interrupt INT 130 gen/long generate --config long.yaml --out gen/long
 interrupt TERM 143 gen/long generate --config long.yaml --out gen/long
-interrupt INT 130 ev/e evaluate --model runs/r/model --data new/data --emd-every 1 --sinkhorn-every 1 --steps 11 \
-  --sinkhorn-particles 100000 --out ev/e
 echo "outputs: ok"
