@@ -1,4 +1,5 @@
 // `dmcf inspect PATH [--json]`: what a data set holds, per split.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -53,12 +54,16 @@ int cmd_inspect(const Args& args) {
       progress.update(n, d, t);
     }));
   progress.finish();
+  // A DMCF data set stored in 3D with z = 0 throughout, which `dmcf convert` writes as 2D.
+  const bool planar = data::may_be_planar(ds) &&
+                      std::all_of(splits.begin(), splits.end(), [](const auto& s) { return s.planar; });
 
   if (json) {
     nlohmann::json j;
     j["path"] = ds.path;
     j["format"] = data::format_name(ds.format);
     j["dim"] = md.dim;
+    j["planar"] = planar;
     j["dt"] = md.dt > 0 ? nlohmann::json(md.dt) : nlohmann::json();
     j["bounds"] = md.bounds.empty() ? nlohmann::json() : nlohmann::json(md.bounds);
     j["connectivity_radius"] = md.connectivity_radius > 0 ? nlohmann::json(md.connectivity_radius) : nlohmann::json();
@@ -80,7 +85,8 @@ int cmd_inspect(const Args& args) {
     return 0;
   }
 
-  std::printf("%s: %s data set, dim %d\n", ds.path.c_str(), data::format_name(ds.format), md.dim);
+  std::printf("%s: %s data set, dim %d%s\n", ds.path.c_str(), data::format_name(ds.format), md.dim,
+              planar ? " with z = 0 throughout (converts as 2D)" : "");
   std::printf("  dt %s, connectivity radius %s\n", number_or_unknown(md.dt).c_str(),
               number_or_unknown(md.connectivity_radius).c_str());
   std::printf("  bounds ");

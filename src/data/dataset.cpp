@@ -3,9 +3,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -30,6 +32,47 @@ Format format_from_name(const std::string& name) {
   throw std::invalid_argument("unknown format '" + name + "' (expected gns, dmcf or hdf5)");
 }
 
+const char* field_name(Field f) {
+  switch (f) {
+    case Field::velocity: return "velocity";
+    case Field::gravity: return "gravity";
+    case Field::boundary: return "boundary";
+    case Field::mass: return "mass";
+    case Field::viscosity: return "viscosity";
+    case Field::scene_id: return "scene_id";
+    case Field::step_context: return "step_context";
+    case Field::particle_type: return "particle_type";
+  }
+  return "?";
+}
+
+Field field_from_name(const std::string& name) {
+  const Field all[] = {Field::velocity, Field::gravity,  Field::boundary,     Field::mass,
+                       Field::viscosity, Field::scene_id, Field::step_context, Field::particle_type};
+  for (Field f : all)
+    if (name == field_name(f)) return f;
+  throw std::invalid_argument("unknown field '" + name +
+                              "' (expected velocity, gravity, boundary, mass, viscosity, scene_id, step_context or "
+                              "particle_type)");
+}
+
+void refuse_losses(const Trajectory& t, Format format, const std::vector<std::pair<Field, std::string>>& losses,
+                   const WriteOptions& options) {
+  std::vector<std::string> what;
+  std::set<std::string> fields;
+  for (const auto& [field, text] : losses)
+    if (!options.allow_loss.count(field)) what.push_back(text), fields.insert(field_name(field));
+  if (what.empty()) return;
+  std::string list, names;
+  for (std::size_t i = 0; i < what.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == what.size() ? " and " : ", ") + what[i];
+  for (const auto& f : fields) names += (names.empty() ? "" : ",") + f;
+  std::string name = format_name(format);
+  for (auto& c : name) c = char(std::toupper(static_cast<unsigned char>(c)));
+  throw std::runtime_error("trajectory " + std::to_string(t.key) + ": " + name + " cannot hold " + list +
+                           " (--allow-loss " + names + " leaves them out)");
+}
+
 nlohmann::json read_json_file(const std::string& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file + ": cannot open");
@@ -46,6 +89,44 @@ void write_whole_file(const std::string& file, const std::string& bytes) {
   out << bytes;
   out.close();
   if (!out) throw std::runtime_error(file + ": write failed");
+}
+
+const char* const kSharedKeys[] = {"gravity", "sampled_walls", "velocity_from_positions"};
+
+bool is_shared_key(const std::string& key) {
+  return std::find(std::begin(kSharedKeys), std::end(kSharedKeys), key) != std::end(kSharedKeys);
+}
+
+void read_shared_keys(const nlohmann::json& j, Metadata& md, const std::string& file) {
+  const auto has = [&](const char* k) { return json_field::has(j, k); };
+  if (has("gravity")) {
+    if (!md.dim) throw std::runtime_error(file + ": key 'gravity' needs key 'dim' beside it");
+    md.gravity = json_field::numbers(j, "gravity", std::size_t(md.dim), file);
+  }
+  if (has("sampled_walls")) {
+    const nlohmann::json& w = j["sampled_walls"];
+    const std::string where = file + ": key 'sampled_walls'";
+    WallSampling s;
+    s.layers = int(json_field::integer(w, "layers", where));
+    s.spacing = json_field::number(w, "spacing", where);
+    if (s.layers < 1 || !(s.spacing > 0))
+      throw std::runtime_error(file + ": key 'sampled_walls': expected layers >= 1 and spacing > 0, found " + w.dump());
+    md.sampled_walls = s;
+  }
+  if (has("velocity_from_positions")) {
+    const nlohmann::json& v = j["velocity_from_positions"];
+    if (v != "forward_difference")
+      throw std::runtime_error(file + ": key 'velocity_from_positions': expected \"forward_difference\", found " +
+                               v.dump());
+    md.forward_difference_velocity = true;
+  }
+}
+
+void write_shared_keys(const Metadata& md, nlohmann::json& j) {
+  if (!md.gravity.empty()) j["gravity"] = md.gravity;
+  if (md.sampled_walls)
+    j["sampled_walls"] = {{"layers", md.sampled_walls->layers}, {"spacing", md.sampled_walls->spacing}};
+  if (md.forward_difference_velocity) j["velocity_from_positions"] = "forward_difference";
 }
 
 namespace {
@@ -82,8 +163,10 @@ Metadata read_metadata_json(const std::string& file) {
     md.context_std = json_field::numbers(j, "context_std", n, file);
   }
   md.roles = has("particle_roles") ? roles_from_json(j["particle_roles"], file) : lagrangebench_roles();
+  read_shared_keys(j, md, file);
   for (const auto& [k, v] : j.items())
-    if (std::find(std::begin(kNativeKeys), std::end(kNativeKeys), k) == std::end(kNativeKeys)) md.extra[k] = v;
+    if (std::find(std::begin(kNativeKeys), std::end(kNativeKeys), k) == std::end(kNativeKeys) && !is_shared_key(k))
+      md.extra[k] = v;
   return md;
 }
 
@@ -100,6 +183,7 @@ nlohmann::json metadata_json(const Metadata& md) {
   for (int i = 0; i < 6; ++i)
     if (!fields[i]->empty()) j[stats[i]] = *fields[i];
   j["particle_roles"] = roles_to_json(md.roles);
+  write_shared_keys(md, j);
   return j;
 }
 
@@ -226,12 +310,20 @@ DataSet open_dmcf(const fs::path& root, std::vector<Split> splits) {
   ds.format = Format::dmcf;
   ds.path = root.string();
   const fs::path dir = fs::is_directory(root) ? root : root.parent_path();
-  if (fs::is_directory(root) && fs::exists(dir / "metadata.json")) {
-    ds.metadata = read_metadata_json((dir / "metadata.json").string());
+  const fs::path meta = dir / "metadata.json";
+  if (fs::is_directory(root) && fs::exists(meta)) {
+    ds.metadata = read_metadata_json(meta.string());
+    try {
+      dmcf_fluid_type(ds.metadata);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(meta.string() + ": " + e.what());
+    }
   } else {
     ds.metadata.roles = {{0, Role::fluid}};  // DMCF frames hold fluid particles; the walls are "box" samples
   }
-  ds.metadata.dim = 3;
+  if (!ds.metadata.dim) ds.metadata.dim = 3;
+  if (ds.metadata.dim == 1)
+    throw std::runtime_error(meta.string() + ": key 'dim': expected 2 (stored with z = 0) or 3 for DMCF data, found 1");
   ds.splits = std::move(splits);
   order_splits(ds.splits);
   return ds;
@@ -288,7 +380,7 @@ std::unique_ptr<TrajectoryReader> DataSet::open(const Split& split, ReadOptions 
   switch (format) {
     case Format::gns: return gns_reader(split.files.at(0), metadata);
     case Format::hdf5: return hdf5_reader(split.files.at(0), metadata, options);
-    case Format::dmcf: return dmcf_reader(split.files);
+    case Format::dmcf: return dmcf_reader(split.files, metadata);
   }
   throw std::logic_error("DataSet::open: bad format");
 }
@@ -297,12 +389,39 @@ std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir
                                            const WriteOptions& options) {
   fs::create_directories(dir);
   switch (format) {
-    case Format::gns: return gns_writer(dir, source);
+    case Format::gns: return gns_writer(dir, source, options);
     case Format::hdf5: return hdf5_writer(dir, source);
     case Format::dmcf: return dmcf_writer(dir, source, options);
   }
   throw std::logic_error("make_writer: bad format");
 }
+
+bool may_be_planar(const DataSet& ds) {
+  return ds.format == Format::dmcf && ds.metadata.dim == 3 && ds.metadata.bounds.empty();
+}
+
+bool is_planar(const DataSet& ds) {
+  if (!may_be_planar(ds)) return false;
+  for (const auto& split : ds.splits) {
+    auto reader = ds.open(split);
+    Trajectory t;
+    while (reader->next(t))
+      if (!first_nonzero_z(t).empty()) return false;
+  }
+  return true;
+}
+
+namespace {
+
+// A planar DMCF data set's metadata as 2D: its reader then drops z, and the per-axis values lose theirs.
+Metadata planar_metadata(Metadata md) {
+  md.dim = 2;
+  for (auto* v : {&md.vel_mean, &md.vel_std, &md.acc_mean, &md.acc_std, &md.gravity})
+    if (v->size() == 3) v->pop_back();
+  return md;
+}
+
+}  // namespace
 
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress,
                      const WriteOptions& options) {
@@ -313,16 +432,22 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
   if (out.empty()) throw std::runtime_error("convert: the destination path is empty");
   if (fs::weakly_canonical(out) == fs::weakly_canonical(fs::path(src.path)))
     throw std::runtime_error(dst + ": is the source itself");
+  DataSet source = src;
+  if (is_planar(src)) source.metadata = planar_metadata(src.metadata);
   write_directory_atomically(out, [&](const fs::path& tmp) {
     WriteOptions resolved = options;
-    if (!resolved.walls && src.format == Format::gns && !periodic(src.metadata)) resolved.walls = WallSampling{};
-    auto writer = make_writer(to, tmp.string(), src.metadata, resolved);
-    for (const auto& split : src.splits) {
-      auto reader = src.open(split);
+    if (!resolved.walls && source.format == Format::gns && !periodic(source.metadata)) resolved.walls = WallSampling{};
+    auto writer = make_writer(to, tmp.string(), source.metadata, resolved);
+    for (const auto& split : source.splits) {
+      auto reader = source.open(split);
       writer->begin_split(split.name);
       Trajectory t;
       while (reader->next(t)) {
-        writer->write(t);
+        try {
+          writer->write(t);
+        } catch (const std::runtime_error& e) {
+          throw std::runtime_error(source.path + ": split " + split.name + ": " + e.what());
+        }
         if (progress) progress(split.name, reader->bytes_done(), reader->bytes_total());
       }
       writer->end_split();
@@ -350,9 +475,11 @@ SplitSummary summarize(const DataSet& ds, const Split& split, const ProgressFn& 
   SplitSummary s;
   s.name = split.name;
   auto reader = ds.open(split, ReadOptions{false});
+  s.planar = may_be_planar(ds);
   Trajectory t;
   while (reader->next(t)) {
     ++s.trajectories;
+    s.planar = s.planar && first_nonzero_z(t).empty();
     s.frames_min = std::min(s.frames_min, t.frames);
     s.frames_max = std::max(s.frames_max, t.frames);
     s.particles_min = std::min(s.particles_min, t.particles);

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -54,7 +55,9 @@ struct DataSet {
 
 // Detects the format of PATH: a GNS directory (metadata.json + *.tfrecord), a DMCF directory
 // ({train,valid,test}/*.msgpack.zst) or single .msgpack.zst file, an HDF5 directory (*.h5 [+ metadata.json])
-// or single .h5 file. Reads and checks the metadata; throws std::runtime_error naming what is wrong.
+// or single .h5 file. Reads and checks the metadata; throws std::runtime_error naming what is wrong. DMCF files
+// are 3D; a DMCF data set whose metadata.json says "dim": 2 holds 2D data with z = 0, which its reader drops
+// (refusing any z != 0).
 DataSet open_dataset(const std::string& path);
 
 // Writes one data set into a directory, split by split.
@@ -68,7 +71,13 @@ class DataSetWriter {
   virtual void finish() = 0;
 };
 
-// What a writer adds for formats that need more than the source has (DMCF: wall particles and normals).
+// What a trajectory can hold beyond positions and particle types, by the names `dmcf convert --allow-loss` takes.
+enum class Field { velocity, gravity, boundary, mass, viscosity, scene_id, step_context, particle_type };
+const char* field_name(Field f);
+Field field_from_name(const std::string& name);  // throws std::invalid_argument
+
+// What a writer adds for formats that need more than the source has (DMCF: wall particles and normals), and
+// what it may leave out.
 struct WriteOptions {
   // Walls sampled from the bounds for trajectories without boundary samples (DMCF output only). Unset:
   // convert_dataset uses the reference sampling for GNS sources (whose walls are implicit in the bounds) unless
@@ -77,6 +86,12 @@ struct WriteOptions {
   // Kernel width for the normals of static non-fluid particles turned into boundary samples (DMCF output);
   // 0: half a cell of a 65-cell grid over the walls' outer extent, as the reference conversion.
   double normal_sigma = 0;
+  // What the writer may leave out where its format cannot hold it. A writer refuses (std::runtime_error, before
+  // writing the trajectory) to lose anything else: GNS holds velocities only as forward differences, gravity only
+  // as one for the whole data set, boundary samples only as the walls sampled from the bounds (metadata.json
+  // says so, and its reader makes them again), and no mass, viscosity or scene id; DMCF holds no step_context
+  // and one fluid particle type. HDF5 holds everything.
+  std::set<Field> allow_loss;
 };
 
 // A writer for `format` into directory `dir` (created if missing); `source` is the source's metadata.
@@ -93,9 +108,15 @@ void write_directory_atomically(const std::filesystem::path& out,
                                 const std::function<void(const std::filesystem::path& tmp)>& fill);
 
 // Converts a whole data set into directory `dst`. Everything is written into a temporary sibling directory that
-// replaces dst (which must not exist or be empty) only when all of it succeeded.
+// replaces dst (which must not exist or be empty) only when all of it succeeded. A DMCF source whose
+// metadata.json states no bounds and whose coordinates are z = 0 throughout (see is_planar) is converted as 2D.
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {},
                      const WriteOptions& options = {});
+
+// Whether a DMCF data set may be 2D stored as 3D (3D and no bounds stated), and whether it is: z = 0 in every
+// position, velocity, gravity, boundary sample and normal. Reads the whole data set.
+bool may_be_planar(const DataSet& ds);
+bool is_planar(const DataSet& ds);
 
 // Per-split summary for `dmcf inspect`.
 struct TypeCount {
@@ -109,6 +130,7 @@ struct SplitSummary {
   std::int64_t particles_min = INT64_MAX, particles_max = 0;
   std::int64_t boundary_min = INT64_MAX, boundary_max = 0;
   std::map<std::int64_t, TypeCount> types;
+  bool planar = true;  // z = 0 throughout (only determined for DMCF data that may_be_planar; else false)
 };
 SplitSummary summarize(const DataSet& ds, const Split& split, const ProgressFn& progress = {});
 

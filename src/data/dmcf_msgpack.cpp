@@ -1,6 +1,7 @@
 // DMCF / DeepLagrangianFluids data: zstd-compressed msgpack lists of frame maps whose arrays are msgpack-numpy
 // maps {nd, type, kind, shape, data} (formats.md 2).
 #include <zstd.h>
+#include <zstd_errors.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <msgpack.hpp>
+#include <set>
 #include <stdexcept>
 
 #include "data/boundary.h"
@@ -230,18 +232,26 @@ std::vector<Trajectory> decode_dmcf_frames(std::string_view bytes) {
                                std::to_string(out.empty() ? 0 : out.size() - 1) + "): " + e.what());
     }
   }
-  for (auto& t : out) {
-    check_shapes(t);
-    check_finite_positions(t);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    try {
+      check_shapes(out[k]);
+      check_finite(out[k]);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("trajectory " + std::to_string(k) + ": " + e.what());
+    }
   }
   return out;
 }
 
-std::string zstd_decompress(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error(file + ": cannot open");
-  const std::string packed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+std::string zstd_decompress(std::string_view packed) {
   std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> ctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  const auto fail = [](std::size_t code, std::size_t at) {
+    if (ZSTD_getErrorCode(code) == ZSTD_error_checksum_wrong)
+      return std::runtime_error("corrupt: the zstd frame ending at compressed byte " + std::to_string(at) +
+                                " does not match its content checksum");
+    return std::runtime_error(std::string("not valid zstd data: ") + ZSTD_getErrorName(code) +
+                              " (at compressed byte " + std::to_string(at) + ")");
+  };
   std::string out;
   ZSTD_inBuffer ib{packed.data(), packed.size(), 0};
   std::size_t ret = 1;
@@ -250,9 +260,7 @@ std::string zstd_decompress(const std::string& file) {
     out.resize(old + ZSTD_DStreamOutSize());
     ZSTD_outBuffer ob{out.data() + old, out.size() - old, 0};
     ret = ZSTD_decompressStream(ctx.get(), &ob, &ib);
-    if (ZSTD_isError(ret))
-      throw std::runtime_error(file + ": not valid zstd data: " + ZSTD_getErrorName(ret) + " (at compressed byte " +
-                               std::to_string(ib.pos) + ")");
+    if (ZSTD_isError(ret)) throw fail(ret, ib.pos);
     out.resize(old + ob.pos);
   }
   // Flush what the decoder still holds for a frame whose input is all consumed.
@@ -261,19 +269,25 @@ std::string zstd_decompress(const std::string& file) {
     out.resize(old + ZSTD_DStreamOutSize());
     ZSTD_outBuffer ob{out.data() + old, out.size() - old, 0};
     ret = ZSTD_decompressStream(ctx.get(), &ob, &ib);
-    if (ZSTD_isError(ret)) throw std::runtime_error(file + ": not valid zstd data: " + ZSTD_getErrorName(ret));
+    if (ZSTD_isError(ret)) throw fail(ret, ib.pos);
     out.resize(old + ob.pos);
     if (ret != 0 && ob.pos == 0)
-      throw std::runtime_error(file + ": truncated: the zstd frame ends early (after " +
-                               std::to_string(packed.size()) + " bytes)");
+      throw std::runtime_error("truncated: the zstd frame ends early (after " + std::to_string(packed.size()) +
+                               " bytes)");
   }
   return out;
 }
 
+std::vector<Trajectory> decode_dmcf_file(std::string_view packed) {
+  return decode_dmcf_frames(zstd_decompress(packed));
+}
+
 std::vector<Trajectory> read_dmcf_file(const std::string& file) {
-  const std::string bytes = zstd_decompress(file);
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error(file + ": cannot open");
+  const std::string packed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    return decode_dmcf_frames(bytes);
+    return decode_dmcf_file(packed);
   } catch (const std::exception& e) {
     throw std::runtime_error(file + ": " + e.what());
   }
@@ -366,8 +380,11 @@ std::string encode_dmcf_frames(const Trajectory& t) {
 
 void write_dmcf_file(const std::string& file, const Trajectory& t) {
   const std::string raw = encode_dmcf_frames(t);
+  std::unique_ptr<ZSTD_CCtx, size_t (*)(ZSTD_CCtx*)> ctx(ZSTD_createCCtx(), ZSTD_freeCCtx);
+  ZSTD_CCtx_setParameter(ctx.get(), ZSTD_c_compressionLevel, 3);
+  ZSTD_CCtx_setParameter(ctx.get(), ZSTD_c_checksumFlag, 1);  // a flipped byte fails the read
   std::string packed(ZSTD_compressBound(raw.size()), '\0');
-  const std::size_t n = ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), 3);
+  const std::size_t n = ZSTD_compress2(ctx.get(), packed.data(), packed.size(), raw.data(), raw.size());
   if (ZSTD_isError(n)) throw std::runtime_error(file + ": zstd compression failed: " + ZSTD_getErrorName(n));
   packed.resize(n);
   write_whole_file(file, packed);
@@ -379,8 +396,9 @@ namespace {
 // DMCF file holds one simulation's frames.
 class DmcfReader final : public TrajectoryReader {
  public:
-  explicit DmcfReader(std::vector<std::string> files) : files_(std::move(files)) {
+  DmcfReader(std::vector<std::string> files, const Metadata& md) : files_(std::move(files)), md_(md) {
     for (const auto& f : files_) total_ += std::filesystem::file_size(f);
+    if (!files_.empty()) fluid_type_ = dmcf_fluid_type(md_);
   }
   bool next(Trajectory& out) override {
     while (pending_.empty()) {
@@ -388,9 +406,18 @@ class DmcfReader final : public TrajectoryReader {
       done_ += file_ ? std::filesystem::file_size(files_[file_ - 1]) : 0;
       pending_ = read_dmcf_file(files_[file_++]);
       std::reverse(pending_.begin(), pending_.end());
+      in_file_ = 0;
     }
     out = std::move(pending_.back());
     pending_.pop_back();
+    try {
+      if (md_.dim == 2 && out.dim == 3) drop_z(out);
+      out.particle_type.assign(std::size_t(out.particles), fluid_type_);
+      complete_from_metadata(out, md_);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(files_[file_ - 1] + ": trajectory " + std::to_string(in_file_) + ": " + e.what());
+    }
+    ++in_file_;
     out.key = key_++;
     return true;
   }
@@ -401,7 +428,9 @@ class DmcfReader final : public TrajectoryReader {
 
  private:
   std::vector<std::string> files_;
-  std::size_t file_ = 0;
+  Metadata md_;
+  std::int64_t fluid_type_ = 0;
+  std::size_t file_ = 0, in_file_ = 0;
   std::vector<Trajectory> pending_;
   std::int64_t key_ = 0;
   std::uint64_t total_ = 0, done_ = 0;
@@ -417,7 +446,32 @@ class DmcfWriter final : public DataSetWriter {
     index_ = 0;
   }
   void write(const Trajectory& t) override {
+    const std::string which = "trajectory " + std::to_string(t.key);
+    const double dt = t.dt > 0 ? t.dt : source_.dt;
+    if (written_ && dt != dt_)
+      throw std::runtime_error("DMCF data holds one dt (metadata.json): " + which + " has " + std::to_string(dt) +
+                               ", earlier ones " + std::to_string(dt_));
+    std::vector<std::pair<Field, std::string>> losses;
+    if (!t.step_context.empty()) losses.push_back({Field::step_context, "step_context"});
+    std::set<std::int64_t> fluid_types;
+    for (auto type : t.particle_type) {
+      const auto it = source_.roles.find(type);
+      if (it != source_.roles.end() && it->second == Role::fluid) fluid_types.insert(type);
+    }
+    if (!written_ && !fluid_types.empty()) fluid_type_ = *fluid_types.begin();
+    if (fluid_types.size() > 1 || (fluid_types.size() == 1 && *fluid_types.begin() != fluid_type_))
+      losses.push_back({Field::particle_type, "fluid particles of several types (DMCF frames hold one)"});
+    refuse_losses(t, Format::dmcf, losses, options_);
+    try {
+      check_finite(t);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(which + ": " + e.what());
+    }
     const Trajectory d = to_dmcf_trajectory(t, source_, options_);
+    walls_added_ = walls_added_ || (t.boundary_position.empty() && !d.boundary_position.empty());
+    velocity_filled_ = (written_ ? velocity_filled_ : true) && t.velocity.empty() && !d.velocity.empty();
+    written_ = true;
+    dt_ = dt;
     acc_.observe(d);
     char name[48];
     std::snprintf(name, sizeof name, "/sim_%05zu.msgpack.zst", index_++);
@@ -426,13 +480,11 @@ class DmcfWriter final : public DataSetWriter {
   void end_split() override {}
   void finish() override {
     Metadata md = acc_.result();
-    md.roles = {{0, Role::fluid}};  // what the frames hold now; boundary particles became "box" samples
-    if (md.dim != 3) {
-      // The frames were padded to 3D; bounds and statistics of the 2D source do not describe them.
-      md.bounds.clear();
-      md.vel_mean.clear(), md.vel_std.clear(), md.acc_mean.clear(), md.acc_std.clear();
-      md.dim = 3;
-    }
+    // What the frames hold now: particles of one fluid type; boundary particles became "box" samples.
+    md.roles = {{fluid_type_, Role::fluid}};
+    if (walls_added_) md.sampled_walls = options_.walls;
+    md.forward_difference_velocity = md.forward_difference_velocity || (written_ && velocity_filled_);
+    if (options_.allow_loss.count(Field::step_context)) md.context_mean.clear(), md.context_std.clear();
     write_whole_file(dir_ + "/metadata.json", metadata_json(md).dump(2) + "\n");
   }
 
@@ -442,17 +494,60 @@ class DmcfWriter final : public DataSetWriter {
   Metadata source_;
   WriteOptions options_;
   std::size_t index_ = 0;
+  bool written_ = false, walls_added_ = false, velocity_filled_ = false;
+  double dt_ = 0;
+  std::int64_t fluid_type_ = 0;
 };
 
 }  // namespace
 
-std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files) {
-  return std::make_unique<DmcfReader>(files);
+std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files, const Metadata& md) {
+  return std::make_unique<DmcfReader>(files, md);
 }
 
 std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
                                            const WriteOptions& options) {
   return std::make_unique<DmcfWriter>(dir, source, options);
+}
+
+std::int64_t dmcf_fluid_type(const Metadata& md) {
+  std::vector<std::int64_t> fluid;
+  for (const auto& [id, role] : md.roles)
+    if (role == Role::fluid) fluid.push_back(id);
+  if (fluid.size() != 1)
+    throw std::runtime_error("key 'particle_roles': DMCF frames hold particles of one fluid type; expected one id "
+                             "with the role fluid, found " + std::to_string(fluid.size()));
+  return fluid[0];
+}
+
+std::string first_nonzero_z(const Trajectory& t) {
+  if (t.dim != 3) return "dim " + std::to_string(t.dim);
+  const std::size_t n = std::size_t(std::max<std::int64_t>(t.particles, 1));
+  const std::pair<const char*, const std::vector<float>*> arrays[] = {
+      {"position", &t.position}, {"velocity", &t.velocity}, {"gravity", &t.gravity},
+      {"boundary sample", &t.boundary_position}, {"boundary normal", &t.boundary_normal}};
+  for (const auto& [name, v] : arrays)
+    for (std::size_t k = 2; k < v->size(); k += 3) {
+      if ((*v)[k] == 0) continue;
+      const std::size_t row = k / 3;
+      const bool per_frame = v == &t.position || v == &t.velocity;
+      return std::string(name) + " z = " + std::to_string((*v)[k]) +
+             (per_frame ? " at frame " + std::to_string(row / n) + ", particle " + std::to_string(row % n)
+                        : v == &t.gravity ? std::string() : " at row " + std::to_string(row));
+    }
+  return "";
+}
+
+void drop_z(Trajectory& t) {
+  const std::string z = first_nonzero_z(t);
+  if (!z.empty()) throw std::runtime_error("metadata.json says dim 2 (z = 0), but " + z);
+  for (auto* v : {&t.position, &t.velocity, &t.gravity, &t.boundary_position, &t.boundary_normal}) {
+    std::size_t o = 0;
+    for (std::size_t k = 0; k < v->size(); ++k)
+      if (k % 3 != 2) (*v)[o++] = (*v)[k];
+    v->resize(o);
+  }
+  t.dim = 2;
 }
 
 Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const WriteOptions& options) {
@@ -487,15 +582,8 @@ Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const Wri
     if (!t.mass.empty()) out.mass.push_back(t.mass[i]);
     if (!t.viscosity.empty()) out.viscosity.push_back(t.viscosity[i]);
   }
-  if (out.velocity.empty() && out.dt > 0 && frames >= 2) {
-    const std::size_t row = fluid.size() * dim;
-    out.velocity.resize(out.position.size());
-    for (std::size_t f = 0; f + 1 < frames; ++f)
-      for (std::size_t k = 0; k < row; ++k)
-        out.velocity[f * row + k] = float((double(out.position[(f + 1) * row + k]) - out.position[f * row + k]) / out.dt);
-    std::copy_n(out.velocity.begin() + std::ptrdiff_t((frames - 2) * row), row,
-                out.velocity.begin() + std::ptrdiff_t((frames - 1) * row));
-  }
+  if (out.velocity.empty() && out.dt > 0 && frames >= 2)
+    out.velocity = forward_difference_velocity(out.position, frames, fluid.size() * dim, out.dt);
 
   // Non-fluid particles can only be static boundary samples in DMCF data.
   std::vector<float> points;

@@ -21,21 +21,37 @@ nlohmann::json gns_metadata_json(const Metadata& md);
 void decode_gns_record(RecordBuffer& rec, const Metadata& md, Trajectory& out);
 void write_gns_record(TFRecordWriter& w, const Trajectory& t);
 std::unique_ptr<TrajectoryReader> gns_reader(const std::string& file, const Metadata& md);
-std::unique_ptr<DataSetWriter> gns_writer(const std::string& dir, const Metadata& source);
+std::unique_ptr<DataSetWriter> gns_writer(const std::string& dir, const Metadata& source,
+                                          const WriteOptions& options);
 
 // ---- DMCF msgpack.zst (data/dmcf_msgpack.cpp)
-// Decodes a msgpack frame list (already decompressed) into trajectories, split where frame_id restarts at 0.
+// Decodes a msgpack frame list (already decompressed) into trajectories as stored (3D), split where frame_id
+// restarts at 0. Throws std::runtime_error without the file name.
 std::vector<Trajectory> decode_dmcf_frames(std::string_view msgpack_bytes);
-std::string zstd_decompress(const std::string& file);
-std::vector<Trajectory> read_dmcf_file(const std::string& file);
-// One trajectory as a frame list: box/box_normals in the first frame only, as DeepLagrangianFluids writes.
+// Decompresses every zstd frame of `packed`, verifying the content checksum of each frame that has one.
+// Throws std::runtime_error without the file name.
+std::string zstd_decompress(std::string_view packed);
+// zstd_decompress + decode_dmcf_frames: the trajectories of one .msgpack.zst file's bytes, as stored.
+std::vector<Trajectory> decode_dmcf_file(std::string_view packed);
+std::vector<Trajectory> read_dmcf_file(const std::string& file);  // decode_dmcf_file; errors name the file
+// One trajectory as a frame list: box/box_normals in the first frame only, as DeepLagrangianFluids writes; 2D
+// data padded with z = 0.
 std::string encode_dmcf_frames(const Trajectory& t);
+// Writes the frames zstd-compressed, with a content checksum.
 void write_dmcf_file(const std::string& file, const Trajectory& t);
-std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files);
+// Reads the files of a split as the data set `md` describes it: 2D (z dropped) where md.dim is 2, the particles
+// of md's one fluid type, completed from md (complete_from_metadata).
+std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files, const Metadata& md);
+// The one type id with the role fluid in a DMCF data set's role table; throws std::runtime_error otherwise.
+std::int64_t dmcf_fluid_type(const Metadata& md);
+// "" when z is 0 in every position, velocity, gravity, boundary sample and normal of a 3D trajectory, else where
+// it is not ("position z = 0.5 at frame 3, particle 2"); 3D only.
+std::string first_nonzero_z(const Trajectory& t);
+// A planar 3D trajectory as 2D; throws std::runtime_error (first_nonzero_z) when it is not planar.
+void drop_z(Trajectory& t);
 // Non-fluid particles must be static; they become boundary samples with estimated normals. Trajectories
 // without boundary samples get walls sampled from the bounds when options.walls is set; missing velocities
-// become forward differences (v_t = (x_{t+1} - x_t) / dt, the last frame repeating the one before), as in the
-// reference conversion.
+// become forward differences (forward_difference_velocity), as in the reference conversion.
 std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
                                            const WriteOptions& options);
 // The trajectory as DMCF holds it (see dmcf_writer).
@@ -49,9 +65,20 @@ int hdf5_probe_dim(const std::string& file);
 
 // ---- shared (data/dataset.cpp)
 // Our metadata.json beside HDF5 and DMCF data: the LagrangeBench keys (sequence_length = frames) plus
-// "particle_roles". Every key is optional; a present key is checked.
+// "particle_roles" and the shared keys. Every key is optional; a present key is checked.
 Metadata read_metadata_json(const std::string& file);
 nlohmann::json metadata_json(const Metadata& md);
+// The keys of what every trajectory shares (Metadata::gravity, sampled_walls, forward_difference_velocity), the
+// same in every format's metadata.json: "gravity" [dim], "sampled_walls" {"layers", "spacing"},
+// "velocity_from_positions": "forward_difference". md.dim must be set before reading.
+bool is_shared_key(const std::string& key);
+void read_shared_keys(const nlohmann::json& j, Metadata& md, const std::string& file);
+void write_shared_keys(const Metadata& md, nlohmann::json& j);
+
+// Throws "trajectory K: FORMAT cannot hold WHAT, WHAT and WHAT (--allow-loss a,b to leave them out)" for the
+// losses whose field options.allow_loss does not name; each loss says what is lost.
+void refuse_losses(const Trajectory& t, Format format, const std::vector<std::pair<Field, std::string>>& losses,
+                   const WriteOptions& options);
 
 // Collects what metadata.json needs from the trajectories written: frame counts, bounds and finite-difference
 // statistics where the source metadata has none.

@@ -47,8 +47,10 @@ Metadata read_gns_metadata(const std::string& file) {
     md.context_std = json_field::numbers(j, "context_std", n, file);
   }
   md.roles = json_field::has(j, "particle_roles") ? roles_from_json(j["particle_roles"], file) : gns_roles();
+  read_shared_keys(j, md, file);
   for (const auto& [k, v] : j.items())
-    if (std::find(std::begin(kTypedKeys), std::end(kTypedKeys), k) == std::end(kTypedKeys)) md.extra[k] = v;
+    if (std::find(std::begin(kTypedKeys), std::end(kTypedKeys), k) == std::end(kTypedKeys) && !is_shared_key(k))
+      md.extra[k] = v;
   return md;
 }
 
@@ -68,6 +70,7 @@ nlohmann::json gns_metadata_json(const Metadata& md) {
     j["context_std"] = md.context_std;
   }
   j["particle_roles"] = roles_to_json(md.roles);
+  write_shared_keys(md, j);
   return j;
 }
 
@@ -149,7 +152,7 @@ void decode_gns_record(RecordBuffer& rec, const Metadata& md, Trajectory& out) {
     }
   rec.storage.resize(std::size_t(bytes / 4));
   out.position.swap(rec.storage);
-  check_finite_positions(out);
+  check_finite(out);
 }
 
 void write_gns_record(TFRecordWriter& w, const Trajectory& t) {
@@ -244,6 +247,7 @@ class GnsReader final : public TrajectoryReader {
     if (!reader_.next(rec_)) return false;
     try {
       decode_gns_record(rec_, md_, out);
+      complete_from_metadata(out, md_);
     } catch (const std::exception& e) {
       throw std::runtime_error(reader_.where() + " (trajectory " + std::to_string(reader_.record_index()) +
                                "): " + e.what());
@@ -259,24 +263,67 @@ class GnsReader final : public TrajectoryReader {
   RecordBuffer rec_;
 };
 
+// Whether every trajectory has the same value of something GNS keeps once for the whole data set.
+class SameForAll {
+ public:
+  // Returns false (from then on) once two trajectories disagreed.
+  bool observe(const std::string& value) {
+    if (!seen_) seen_ = true, value_ = value;
+    agree_ = agree_ && value == value_;
+    return agree_;
+  }
+  bool agree() const { return seen_ && agree_; }
+  bool all(const std::string& value) const { return agree() && value_ == value; }
+
+ private:
+  bool seen_ = false, agree_ = true;
+  std::string value_;
+};
+
+std::string bytes_of(const std::vector<float>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
+}
+
 class GnsWriter final : public DataSetWriter {
  public:
-  GnsWriter(std::string dir, const Metadata& source) : dir_(std::move(dir)), acc_(source, true) {}
+  GnsWriter(std::string dir, const Metadata& source, const WriteOptions& options)
+      : dir_(std::move(dir)), acc_(source, true), source_(source), options_(options) {
+    if (!(source.connectivity_radius > 0))
+      throw std::runtime_error("GNS metadata.json needs default_connectivity_radius, which the source does not state");
+    if (source.sampled_walls && source.bounds.size() == std::size_t(source.dim))
+      sample_walls(source.bounds, *source.sampled_walls, walls_, wall_normals_);
+  }
   void begin_split(const std::string& name) override {
     writer_ = std::make_unique<TFRecordWriter>(dir_ + "/" + name + ".tfrecord");
   }
   void write(const Trajectory& t) override {
     if (t.position.empty() && t.frames * t.particles > 0)
       throw std::logic_error("GNS writer: trajectory without positions (read with bulk = false?)");
+    const std::string which = "trajectory " + std::to_string(t.key);
+    try {
+      check_finite(t);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(which + ": " + e.what());
+    }
     if (frames_ && t.frames != frames_)
-      throw std::runtime_error("GNS needs one frame count for the whole data set: trajectory " +
-                               std::to_string(t.key) + " has " + std::to_string(t.frames) + " frames, earlier ones " +
-                               std::to_string(frames_));
+      throw std::runtime_error("GNS needs one frame count for the whole data set: " + which + " has " +
+                               std::to_string(t.frames) + " frames, earlier ones " + std::to_string(frames_));
+    if (t.frames < 2)
+      throw std::runtime_error("GNS needs at least 2 frames (sequence_length >= 1): " + which + " has " +
+                               std::to_string(t.frames));
     if (dim_ && t.dim != dim_)
-      throw std::runtime_error("GNS needs one dim for the whole data set: trajectory " + std::to_string(t.key) +
-                               " has dim " + std::to_string(t.dim) + ", earlier ones " + std::to_string(dim_));
+      throw std::runtime_error("GNS needs one dim for the whole data set: " + which + " has dim " +
+                               std::to_string(t.dim) + ", earlier ones " + std::to_string(dim_));
+    const double dt = t.dt > 0 ? t.dt : source_.dt;
+    if (!(dt > 0))
+      throw std::runtime_error("GNS metadata.json needs dt, which neither the source nor " + which + " states");
+    if (dt_ > 0 && dt != dt_)
+      throw std::runtime_error("GNS holds one dt for the whole data set: " + which + " has " + std::to_string(dt) +
+                               ", earlier ones " + std::to_string(dt_));
     frames_ = t.frames;
     dim_ = t.dim;
+    dt_ = dt;
+    refuse_losses(t, Format::gns, losses(t, dt), options_);
     acc_.observe(t);
     write_gns_record(*writer_, t);
   }
@@ -286,19 +333,78 @@ class GnsWriter final : public DataSetWriter {
   }
   void finish() override {
     Metadata md = acc_.result();
-    if (!(md.connectivity_radius > 0))
-      throw std::runtime_error("GNS metadata needs default_connectivity_radius, which the source does not have");
-    if (!(md.dt > 0)) throw std::runtime_error("GNS metadata needs dt, which the source does not have");
+    md.dt = dt_ > 0 ? dt_ : md.dt;
+    if (!(md.dt > 0)) throw std::runtime_error("GNS metadata.json needs dt, which the source does not state");
+    if (md.bounds.size() != std::size_t(md.dim))
+      throw std::runtime_error("GNS metadata.json needs bounds for dim " + std::to_string(md.dim) +
+                               ", the source has " + std::to_string(md.bounds.size()) + " pairs");
+    for (std::size_t d = 0; d < md.bounds.size(); ++d)
+      if (!(md.bounds[d][0] < md.bounds[d][1]))
+        throw std::runtime_error("GNS metadata.json needs bounds with min < max; the positions span [" +
+                                 std::to_string(md.bounds[d][0]) + ", " + std::to_string(md.bounds[d][1]) +
+                                 "] on axis " + std::to_string(d) + " and the source states no bounds");
+    if (md.vel_mean.size() != std::size_t(md.dim) || md.acc_mean.size() != std::size_t(md.dim))
+      throw std::runtime_error("GNS metadata.json needs vel/acc statistics, which the source does not state and " +
+                               std::to_string(md.frames) + " frames per trajectory do not give");
     if (md.roles.empty()) md.roles = gns_roles();
+    // What every trajectory shares, and only that. The gravity is the source's where the trajectories have that
+    // one (in float32): it keeps its float64 digits.
+    md.gravity.clear();
+    if (gravity_.agree()) {
+      const std::vector<float> stated(source_.gravity.begin(), source_.gravity.end());
+      md.gravity = stated == first_gravity_ ? source_.gravity
+                                            : std::vector<double>(first_gravity_.begin(), first_gravity_.end());
+    }
+    if (!boundary_.all("walls")) md.sampled_walls.reset();
+    md.forward_difference_velocity = velocity_.all("forward");
     write_whole_file(dir_ + "/metadata.json", gns_metadata_json(md).dump(2) + "\n");
   }
 
  private:
+  // What GNS cannot hold of `t`: velocities other than forward differences, gravity other than one for the data
+  // set, boundary samples other than the walls sampled from the bounds, mass, viscosity and scene ids.
+  std::vector<std::pair<Field, std::string>> losses(const Trajectory& t, double dt) {
+    std::vector<std::pair<Field, std::string>> out;
+    const std::size_t row = std::size_t(t.particles) * std::size_t(t.dim);
+    const bool forward =
+        !t.velocity.empty() &&
+        bytes_of(t.velocity) == bytes_of(forward_difference_velocity(t.position, std::size_t(t.frames), row, dt));
+    if (!t.velocity.empty() && !forward) {
+      out.push_back({Field::velocity, "velocities that are not forward differences of the positions"});
+      velocity_.observe("other");
+    } else if (!velocity_.observe(forward ? "forward" : "")) {
+      out.push_back({Field::velocity, "velocities in some trajectories only"});
+    }
+    if (!written_) first_gravity_ = t.gravity;
+    if (!gravity_.observe(bytes_of(t.gravity)))
+      out.push_back({Field::gravity, "a gravity that differs between trajectories"});
+    const bool walls = !t.boundary_position.empty() && bytes_of(t.boundary_position) == bytes_of(walls_) &&
+                       bytes_of(t.boundary_normal) == bytes_of(wall_normals_);
+    if (!t.boundary_position.empty() && !walls) {
+      out.push_back({Field::boundary, std::to_string(t.boundary_points()) +
+                                          " boundary samples that are not walls sampled from the bounds"});
+      boundary_.observe("other");
+    } else if (!boundary_.observe(walls ? "walls" : "")) {
+      out.push_back({Field::boundary, "boundary samples in some trajectories only"});
+    }
+    if (!t.mass.empty()) out.push_back({Field::mass, "mass"});
+    if (!t.viscosity.empty()) out.push_back({Field::viscosity, "viscosity"});
+    if (!t.scene_id.empty()) out.push_back({Field::scene_id, "the scene id"});
+    written_ = true;
+    return out;
+  }
+
   std::string dir_;
   MetadataAccumulator acc_;
+  Metadata source_;
+  WriteOptions options_;
   std::unique_ptr<TFRecordWriter> writer_;
   std::int64_t frames_ = 0;
   int dim_ = 0;
+  double dt_ = 0;
+  bool written_ = false;
+  std::vector<float> walls_, wall_normals_, first_gravity_;
+  SameForAll velocity_, gravity_, boundary_;
 };
 
 }  // namespace
@@ -307,8 +413,9 @@ std::unique_ptr<TrajectoryReader> gns_reader(const std::string& file, const Meta
   return std::make_unique<GnsReader>(file, md);
 }
 
-std::unique_ptr<DataSetWriter> gns_writer(const std::string& dir, const Metadata& source) {
-  return std::make_unique<GnsWriter>(dir, source);
+std::unique_ptr<DataSetWriter> gns_writer(const std::string& dir, const Metadata& source,
+                                          const WriteOptions& options) {
+  return std::make_unique<GnsWriter>(dir, source, options);
 }
 
 }  // namespace dmcf::data

@@ -23,7 +23,8 @@ class Hdf5Reader final : public TrajectoryReader {
     h5::quiet_errors();
     f_ = Handle(H5Fopen(file_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
     if (!f_.ok()) throw std::runtime_error(file_ + ": cannot open as HDF5");
-    H5Literate(f_.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, &Hdf5Reader::collect, &groups_);
+    if (H5Literate(f_.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, &Hdf5Reader::collect, &groups_) < 0)
+      throw std::runtime_error(file_ + ": cannot list the trajectories' groups (a corrupt file?)");
     std::FILE* f = std::fopen(file_.c_str(), "rb");
     if (f) {
       std::fseek(f, 0, SEEK_END);
@@ -48,10 +49,11 @@ class Hdf5Reader final : public TrajectoryReader {
   std::uint64_t bytes_total() const override { return total_; }
 
  private:
+  // Collects the names of the file's groups; an object HDF5 cannot read stops the listing with an error.
   static herr_t collect(hid_t g, const char* name, const H5L_info_t*, void* data) {
     H5O_info_t info;
-    if (H5Oget_info_by_name(g, name, &info, H5P_DEFAULT) >= 0 && info.type == H5O_TYPE_GROUP)
-      static_cast<std::vector<std::string>*>(data)->push_back(name);
+    if (H5Oget_info_by_name(g, name, &info, H5P_DEFAULT) < 0) return -1;
+    if (info.type == H5O_TYPE_GROUP) static_cast<std::vector<std::string>*>(data)->push_back(name);
     return 0;
   }
 
@@ -114,8 +116,9 @@ class Hdf5Reader final : public TrajectoryReader {
     t.dt = dt.empty() ? md_.dt : dt[0];
     t.gravity = numbers<float>(g.get(), "gravity");
     t.scene_id = H5Aexists(g.get(), "scene_id") > 0 ? h5::Attribute(g.get(), "scene_id").text("") : std::string();
+    complete_from_metadata(t, md_);
     check_shapes(t);
-    if (options_.bulk) check_finite_positions(t);
+    check_finite(t);
   }
 
   std::string file_;
@@ -127,21 +130,25 @@ class Hdf5Reader final : public TrajectoryReader {
   std::uint64_t total_ = 0;
 };
 
-// Datasets of two or more dimensions are stored compressed.
+// Every dataset is chunked with a Fletcher-32 checksum, so that a flipped byte fails the read; those of two or
+// more dimensions are compressed too.
 void write_chunked(hid_t g, const char* name, hid_t file_type, hid_t mem_type, const void* data,
                    const std::vector<hsize_t>& dims) {
   const Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   hsize_t elems = 1;
   for (auto d : dims) elems *= d;
-  if (elems > 0 && dims.size() >= 2) {
+  if (elems > 0) {
     // Chunks of whole frames, about 1 MiB each, shuffled and deflated: compact and cheap to read frame-wise.
     std::vector<hsize_t> chunk = dims;
     hsize_t per = 4;
     for (std::size_t i = 1; i < dims.size(); ++i) per *= dims[i];
     chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], (hsize_t(1) << 20) / std::max<hsize_t>(per, 1)));
     H5Pset_chunk(plist.get(), int(chunk.size()), chunk.data());
-    H5Pset_shuffle(plist.get());
-    H5Pset_deflate(plist.get(), 4);
+    if (dims.size() >= 2) {
+      H5Pset_shuffle(plist.get());
+      H5Pset_deflate(plist.get(), 4);
+    }
+    H5Pset_fletcher32(plist.get());
   }
   h5::write_dataset(g, name, file_type, mem_type, data, dims, "", plist.get());
 }
@@ -153,13 +160,21 @@ class Hdf5Writer final : public DataSetWriter {
   }
   void begin_split(const std::string& name) override {
     path_ = dir_ + "/" + name + ".h5";
-    f_ = Handle(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    // The HDF5 1.10 file format: its superblock, object headers, group heaps and chunk indexes carry checksums.
+    const Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_libver_bounds(access.get(), H5F_LIBVER_V110, H5F_LIBVER_V110);
+    f_ = Handle(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), H5Fclose);
     if (!f_.ok()) throw std::runtime_error(path_ + ": cannot create");
     index_ = 0;
   }
   void write(const Trajectory& t) override {
     if (t.position.empty() && t.frames * t.particles > 0)
       throw std::logic_error("HDF5 writer: trajectory without positions (read with bulk = false?)");
+    try {
+      check_finite(t);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("trajectory " + std::to_string(t.key) + ": " + e.what());
+    }
     acc_.observe(t);
     char name[32];
     std::snprintf(name, sizeof name, "%05zu", index_++);

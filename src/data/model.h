@@ -5,10 +5,13 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "data/boundary.h"
 
 namespace dmcf::data {
 
@@ -51,15 +54,31 @@ struct Metadata {
   std::vector<double> acc_mean, acc_std;
   std::vector<double> context_mean, context_std; // GNS step_context statistics, or empty
   std::map<std::int64_t, Role> roles;            // type id -> role
+  // What the data set's trajectories share beyond the formats' own keys (ours, in every metadata.json), so that
+  // a format without room for them per trajectory (GNS) keeps them; every reader gives them to trajectories that
+  // lack them:
+  std::vector<double> gravity;                   // [dim]: the gravity of every trajectory, or empty
+  std::optional<WallSampling> sampled_walls;     // the boundary samples are this lattice around the bounds
+  bool forward_difference_velocity = false;      // the velocities are (x[t+1] - x[t]) / dt, the last repeated
   nlohmann::json extra = nlohmann::json::object();
 };
+
+// Completes `t` from what the data set's metadata says every trajectory has (gravity, walls sampled from the
+// bounds, forward-difference velocities), where the trajectory has none of its own.
+void complete_from_metadata(Trajectory& t, const Metadata& md);
+
+// v_t = (x_{t+1} - x_t) / dt in float32 from float64 differences, the last frame repeating the one before (the
+// reference DMCF conversion); `row` floats per frame. Empty for fewer than 2 frames.
+std::vector<float> forward_difference_velocity(const std::vector<float>& position, std::size_t frames,
+                                               std::size_t row, double dt);
 
 // The role tables of the formats that have fixed conventions.
 std::map<std::int64_t, Role> gns_roles();           // 3 kinematic, everything else simulated material
 std::map<std::int64_t, Role> lagrangebench_roles(); // 0 fluid, 1 static wall, 2 moving wall, 3 rigid body
 
-// Throws std::runtime_error naming the first non-finite position ("position[t, i, d] is NaN").
-void check_finite_positions(const Trajectory& t);
+// Throws std::runtime_error naming the first non-finite value of the trajectory's arrays, with the frame and the
+// particle for positions and velocities ("frame 3, particle 2: velocity[3, 2, 0] is Inf").
+void check_finite(const Trajectory& t);
 
 // Throws std::runtime_error when the array sizes disagree with frames/particles/dim.
 void check_shapes(const Trajectory& t);

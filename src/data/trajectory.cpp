@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -35,24 +36,67 @@ std::map<std::int64_t, Role> lagrangebench_roles() {
   return {{0, Role::fluid}, {1, Role::static_boundary}, {2, Role::kinematic}, {3, Role::rigid}};
 }
 
-void check_finite_positions(const Trajectory& t) {
-  const float* p = t.position.data();
-  const std::size_t n = t.position.size();
-  // An all-ones exponent marks NaN and Inf; OR-ing a flag keeps the common (clean) pass branch-free.
+namespace {
+
+// The first non-finite value of `v`, or v.size(). An all-ones exponent marks NaN and Inf; OR-ing a flag keeps the
+// common (clean) pass branch-free.
+std::size_t first_non_finite(const std::vector<float>& v) {
   std::uint32_t bad = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < v.size(); ++i) {
     std::uint32_t bits;
-    std::memcpy(&bits, p + i, 4);
+    std::memcpy(&bits, v.data() + i, 4);
     bad |= std::uint32_t((bits & 0x7f800000u) == 0x7f800000u);
   }
-  if (!bad) return;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::isfinite(p[i])) continue;
-    const std::size_t per_frame = std::size_t(t.particles) * std::size_t(t.dim);
-    throw std::runtime_error("position[" + std::to_string(i / per_frame) + ", " +
-                             std::to_string(i % per_frame / t.dim) + ", " + std::to_string(i % t.dim) + "] is " +
-                             (std::isnan(p[i]) ? "NaN" : "Inf"));
+  if (!bad) return v.size();
+  std::size_t i = 0;
+  while (std::isfinite(v[i])) ++i;
+  return i;
+}
+
+std::string non_finite_name(float x) { return std::isnan(x) ? "NaN" : "Inf"; }
+
+}  // namespace
+
+void check_finite(const Trajectory& t) {
+  const std::size_t dim = std::size_t(std::max(t.dim, 1)), per_frame = std::size_t(t.particles) * dim;
+  for (const auto& [name, v] : {std::pair<const char*, const std::vector<float>*>{"position", &t.position},
+                                {"velocity", &t.velocity}}) {
+    const std::size_t i = first_non_finite(*v);
+    if (i == v->size()) continue;
+    const std::size_t f = i / per_frame, p = i % per_frame / dim;
+    throw std::runtime_error("frame " + std::to_string(f) + ", particle " + std::to_string(p) + ": " + name + "[" +
+                             std::to_string(f) + ", " + std::to_string(p) + ", " + std::to_string(i % dim) +
+                             "] is " + non_finite_name((*v)[i]));
   }
+  const std::pair<const char*, const std::vector<float>*> small[] = {
+      {"boundary_position", &t.boundary_position}, {"boundary_normal", &t.boundary_normal}, {"gravity", &t.gravity},
+      {"mass", &t.mass}, {"viscosity", &t.viscosity}, {"step_context", &t.step_context}};
+  for (const auto& [name, v] : small) {
+    const std::size_t i = first_non_finite(*v);
+    if (i < v->size())
+      throw std::runtime_error(std::string(name) + " value " + std::to_string(i) + " is " + non_finite_name((*v)[i]));
+  }
+}
+
+std::vector<float> forward_difference_velocity(const std::vector<float>& position, std::size_t frames,
+                                               std::size_t row, double dt) {
+  if (frames < 2) return {};
+  std::vector<float> v(frames * row);
+  for (std::size_t f = 0; f + 1 < frames; ++f)
+    for (std::size_t k = 0; k < row; ++k)
+      v[f * row + k] = float((double(position[(f + 1) * row + k]) - position[f * row + k]) / dt);
+  std::copy_n(v.begin() + std::ptrdiff_t((frames - 2) * row), row, v.begin() + std::ptrdiff_t((frames - 1) * row));
+  return v;
+}
+
+void complete_from_metadata(Trajectory& t, const Metadata& md) {
+  if (!(t.dt > 0)) t.dt = md.dt;
+  if (t.gravity.empty()) t.gravity.assign(md.gravity.begin(), md.gravity.end());
+  if (t.boundary_position.empty() && md.sampled_walls && md.bounds.size() == std::size_t(t.dim))
+    sample_walls(md.bounds, *md.sampled_walls, t.boundary_position, t.boundary_normal);
+  if (t.velocity.empty() && md.forward_difference_velocity && t.dt > 0 && !t.position.empty())
+    t.velocity = forward_difference_velocity(t.position, std::size_t(t.frames),
+                                             std::size_t(t.particles) * std::size_t(t.dim), t.dt);
 }
 
 void check_shapes(const Trajectory& t) {

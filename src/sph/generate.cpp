@@ -156,7 +156,12 @@ GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& ou
   GenerateSummary sum;
   nlohmann::json scenes_log = nlohmann::json::array();
   data::write_directory_atomically(out, [&](const fs::path& tmp) {
-    auto writer = data::make_writer(o.format, tmp.string(), md);
+    // GNS holds positions (its velocities are position differences, its walls the bounds): the simulator's
+    // velocities, wall samples, masses, scene names and a gravity that varies between scenes are left out.
+    data::WriteOptions gns_holds;
+    gns_holds.allow_loss = {data::Field::velocity, data::Field::boundary, data::Field::mass, data::Field::scene_id,
+                            data::Field::gravity};
+    auto writer = data::make_writer(o.format, tmp.string(), md, gns_holds);
     data::Trajectory t;
     long done = 0;
     for (const auto& sp : splits) {

@@ -4,6 +4,7 @@ find_library(ZSTD_LIBRARY zstd REQUIRED)
 
 dmcf_add_test(test_formats LABEL data
   SOURCES test_crc_tfrecord.cpp test_gns.cpp test_dmcf.cpp test_hdf5.cpp test_bad_input.cpp test_boundary.cpp
+          test_round_trip.cpp
   LIBS dmcf_data ${HDF5_C_LIBRARIES} ${ZSTD_LIBRARY})
 # msgpack-c is used header-only and without Boost, as in src/data.
 target_compile_definitions(test_formats PRIVATE MSGPACK_NO_BOOST)

@@ -227,3 +227,128 @@ TEST_CASE("an HDF5 group whose particle_type disagrees with position in N is ref
   CHECK_THROWS_WITH(read_all(dir.str()), Contains(file + ": group '00000' (trajectory 0): particle counts disagree: "
                                                          "position [3, 4, 2], particle_type [5]"));
 }
+
+TEST_CASE("every flipped byte of a .msgpack.zst that dmcf wrote is refused or changes nothing", "[data]") {
+  TempDir dir;
+  Trajectory t = make_trajectory(0, 3, 3, 5, {0});
+  t.velocity.assign(t.position.size(), 0.5f);
+  t.gravity = {0, -9.81f, 0};
+  const std::string file = dir / "a.msgpack.zst";
+  write_dmcf_file(file, t);
+  const std::string bytes = read_file(file);
+  const auto orig = read_dmcf_file(file);
+  int refused = 0;
+  for (std::size_t i = 0; i < bytes.size(); ++i)
+    for (const char bit : {'\x01', '\x80'}) {
+      std::string flipped = bytes;
+      flipped[i] ^= bit;
+      write_file(file, flipped);
+      INFO("byte " << i << " of " << bytes.size() << " xor " << int(static_cast<unsigned char>(bit)));
+      std::vector<Trajectory> got;
+      try {
+        got = read_dmcf_file(file);
+      } catch (const std::runtime_error& e) {
+        ++refused;
+        CHECK_THAT(e.what(), Catch::StartsWith(file + ": "));
+        continue;
+      }
+      REQUIRE(got.size() == orig.size());
+      CHECK(same_bits(got[0].position, orig[0].position));
+      CHECK(same_bits(got[0].velocity, orig[0].velocity));
+      CHECK(same_bits(got[0].gravity, orig[0].gravity));
+    }
+  CHECK(refused > 0);
+}
+
+TEST_CASE("non-finite velocities are refused by the readers, naming the file, trajectory and frame", "[data]") {
+  TempDir dir;
+  Trajectory t = make_trajectory(0, 3, 3, 4, {0});
+  t.velocity.assign(t.position.size(), 0.5f);
+  t.velocity[(2 * 4 + 1) * 3 + 2] = std::numeric_limits<float>::infinity();  // frame 2, particle 1, z
+  const std::string file = dir / "v.msgpack.zst";
+  write_dmcf_file(file, t);
+  CHECK_THROWS_WITH(read_dmcf_file(file), Contains(file + ": trajectory 0: frame 2, particle 1") &&
+                                              Contains("velocity[2, 1, 2] is Inf"));
+  // HDF5: a finite data set, then one velocity made NaN in the file.
+  t.velocity[(2 * 4 + 1) * 3 + 2] = 0.5f;
+  Metadata md;
+  md.dim = 3;
+  auto w = make_writer(Format::hdf5, dir / "h5", md);
+  w->begin_split("train");
+  w->write(make_trajectory(0, 3, 3, 4, {0}));
+  w->write(t);
+  w->end_split();
+  w->finish();
+  t.velocity[(1 * 4 + 3) * 3 + 0] = std::numeric_limits<float>::quiet_NaN();
+  const std::string h5 = dir / "h5/train.h5";
+  const hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  const hid_t d = H5Dopen2(f, "00001/velocity", H5P_DEFAULT);
+  REQUIRE(d >= 0);
+  REQUIRE(H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.velocity.data()) >= 0);
+  H5Dclose(d);
+  H5Fclose(f);
+  CHECK_THROWS_WITH(read_all(dir / "h5"), Contains(h5 + ": group '00001' (trajectory 1): frame 1, particle 3") &&
+                                              Contains("velocity[1, 3, 0] is NaN"));
+}
+
+TEST_CASE("writers refuse non-finite values, so that what they write reads back", "[data]") {
+  TempDir dir;
+  Metadata md = gns_metadata(2, 3);
+  md.roles = {{5, Role::fluid}};
+  Trajectory t = make_trajectory(4, 2, 3, 4, {5});
+  t.position[5] = std::numeric_limits<float>::quiet_NaN();  // frame 0, particle 2, y
+  for (Format f : {Format::gns, Format::dmcf, Format::hdf5}) {
+    INFO(format_name(f));
+    const std::string out = dir / format_name(f);
+    auto w = make_writer(f, out, md);
+    w->begin_split("train");
+    CHECK_THROWS_WITH(w->write(t), Contains("trajectory 4: frame 0, particle 2: position[0, 2, 1] is NaN"));
+  }
+}
+
+TEST_CASE("every flipped byte of an .h5 that dmcf wrote is refused or changes nothing", "[data]") {
+  TempDir dir;
+  Metadata md;
+  md.dim = 3;
+  md.dt = 0.01;
+  Trajectory t = make_trajectory(3, 3, 3, 5, {0, 1});
+  t.velocity.assign(t.position.size(), 0.5f);
+  t.mass.assign(5, 2.0f);
+  t.boundary_position = {0.5f, 0.05f, 0.5f};
+  t.boundary_normal = {0, 1, 0};
+  t.gravity = {0, -9.81f, 0};
+  auto w = make_writer(Format::hdf5, dir / "h5", md);
+  w->begin_split("train");
+  w->write(t);
+  w->end_split();
+  w->finish();
+  const std::string file = dir / "h5/train.h5";
+  const std::string bytes = read_file(file);
+  const auto same = [&](const Trajectory& b) {
+    return b.key == t.key && same_bits(b.position, t.position) && b.particle_type == t.particle_type &&
+           same_bits(b.velocity, t.velocity) && same_bits(b.mass, t.mass) &&
+           same_bits(b.boundary_position, t.boundary_position) && same_bits(b.boundary_normal, t.boundary_normal) &&
+           same_bits(b.gravity, t.gravity) && b.dt == t.dt;
+  };
+  int refused = 0, silent = 0;
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    std::string flipped = bytes;
+    flipped[i] ^= 0x01;
+    write_file(file, flipped);
+    try {
+      const DataSet ds = open_dataset(dir / "h5");
+      auto r = ds.open(ds.splits.at(0));
+      Trajectory b;
+      const bool one = r->next(b) && !r->next(b);
+      if (!one || !same(b)) {
+        ++silent;
+        UNSCOPED_INFO("byte " << i << " of " << bytes.size() << " changed the data silently");
+      }
+    } catch (const std::runtime_error&) {
+      ++refused;
+    }
+  }
+  CHECK(silent == 0);
+  CHECK(refused > 0);
+}

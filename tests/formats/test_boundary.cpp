@@ -83,14 +83,15 @@ TEST_CASE("GNS -> DMCF -> inspect: walls and ramps become boundary samples", "[d
   CHECK(ds.format == Format::dmcf);
   const SplitSummary s = summarize(ds, ds.splits.at(0));
   CHECK(s.boundary_max == 20);
-  CHECK(s.types.at(0).total == 6);
+  CHECK(s.types.at(5).total == 6);  // the fluid's type id stays (metadata.json's particle_roles)
   auto r = ds.open(ds.splits.at(0));
   Trajectory back;
   REQUIRE(r->next(back));
-  CHECK(back.dim == 3);  // DMCF is 3D: z = 0
-  CHECK(back.position[0] == t.position[0]);
-  CHECK(back.position[1] == t.position[1]);
-  CHECK(back.position[2] == 0.0f);
+  CHECK(back.dim == 2);  // metadata.json says dim 2: the reader drops the files' z = 0
+  CHECK(same_bits(back.position, t.position));
+  const auto stored = read_dmcf_file(dir / "dmcf/train/sim_00000.msgpack.zst");
+  CHECK(stored.at(0).dim == 3);
+  CHECK(stored.at(0).position[2] == 0.0f);
 }
 
 TEST_CASE("default walls: for GNS sources only, and not for a periodic box", "[data]") {

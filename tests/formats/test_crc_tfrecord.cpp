@@ -131,4 +131,14 @@ TEST_CASE("the fuzz seeds hold what fuzz_seeds/README.md says", "[data]") {
   CHECK(frames[0].particles == 2);
   CHECK(frames[0].boundary_points() == 1);
   CHECK(frames[0].mass.size() == 2);
+  for (const char* name : {"two_frames.msgpack.zst", "two_frames_no_checksum.msgpack.zst"}) {
+    INFO(name);
+    const std::string packed = read_file(seeds + "msgpack/" + name);
+    const bool checksum = std::string(name) == "two_frames.msgpack.zst";
+    CHECK(bool(packed.at(4) & 0x04) == checksum);  // the frame header's Content_Checksum_flag
+    const auto same = decode_dmcf_file(packed);
+    REQUIRE(same.size() == 1);
+    CHECK(same[0].position == frames[0].position);
+    CHECK(same[0].boundary_position == frames[0].boundary_position);
+  }
 }

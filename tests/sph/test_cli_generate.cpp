@@ -82,7 +82,7 @@ TEST_CASE("dmcf generate writes hdf5, gns and dmcf data sets that read back", "[
     auto reader = ds.open(ds.splits.at(0));
     dmcf::data::Trajectory t;
     REQUIRE(reader->next(t));
-    CHECK(t.dim == (std::string(format) == "dmcf" ? 3 : 2));  // DMCF files are 3D with z = 0
+    CHECK(t.dim == 2);  // DMCF files are 3D with z = 0; their metadata.json says dim 2
     CHECK(t.particles > 0);
     fs::remove_all(out);
   }
