@@ -434,10 +434,19 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
     throw std::runtime_error(dst + ": is the source itself");
   DataSet source = src;
   if (is_planar(src)) source.metadata = planar_metadata(src.metadata);
+  // What the writer refuses names the source (and the split of the trajectory).
+  const auto refused = [&](const std::string& where, const std::runtime_error& e) {
+    return std::runtime_error(source.path + where + ": " + e.what());
+  };
   write_directory_atomically(out, [&](const fs::path& tmp) {
     WriteOptions resolved = options;
     if (!resolved.walls && source.format == Format::gns && !periodic(source.metadata)) resolved.walls = WallSampling{};
-    auto writer = make_writer(to, tmp.string(), source.metadata, resolved);
+    std::unique_ptr<DataSetWriter> writer;
+    try {
+      writer = make_writer(to, tmp.string(), source.metadata, resolved);
+    } catch (const std::runtime_error& e) {
+      throw refused("", e);
+    }
     for (const auto& split : source.splits) {
       auto reader = source.open(split);
       writer->begin_split(split.name);
@@ -446,13 +455,17 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
         try {
           writer->write(t);
         } catch (const std::runtime_error& e) {
-          throw std::runtime_error(source.path + ": split " + split.name + ": " + e.what());
+          throw refused(": split " + split.name, e);
         }
         if (progress) progress(split.name, reader->bytes_done(), reader->bytes_total());
       }
       writer->end_split();
     }
-    writer->finish();
+    try {
+      writer->finish();
+    } catch (const std::runtime_error& e) {
+      throw refused("", e);
+    }
   });
 }
 
