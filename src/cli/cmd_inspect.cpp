@@ -16,7 +16,8 @@ const char* const kUsage =
     "usage: dmcf inspect PATH [--json]\n"
     "  PATH: a GNS directory (metadata.json + *.tfrecord), a DMCF directory or .msgpack.zst file,\n"
     "        or an HDF5 directory or .h5 file. Prints format, splits, trajectories, frames, particles\n"
-    "        per type, dim, dt and bounds; --json prints the same as one JSON object.\n";
+    "        per type, dim (and whether 3D DMCF data without bounds has z = 0 throughout: `dmcf convert`\n"
+    "        writes it as 2D), dt and bounds; --json prints the same as one JSON object.\n";
 
 std::string range(std::int64_t lo, std::int64_t hi) {
   return lo == hi ? std::to_string(lo) : std::to_string(lo) + ".." + std::to_string(hi);

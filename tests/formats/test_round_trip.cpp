@@ -335,3 +335,22 @@ TEST_CASE("a DMCF data set that says dim 2 refuses a file with z != 0, naming fi
   CHECK_THROWS_WITH(read_all(dir / "dmcf"), Contains(file + ": trajectory 0: metadata.json says dim 2 (z = 0), but "
                                                             "position z = 0.250000 at frame 2, particle 3"));
 }
+
+TEST_CASE("GNS and DMCF hold one dt: trajectories with different ones are refused, naming both", "[data]") {
+  TempDir dir;
+  Metadata md = gns_metadata(2, 3);
+  md.dt = 0;
+  md.roles = {{5, Role::fluid}};
+  Trajectory t = make_trajectory(0, 2, 3, 4), u = make_trajectory(1, 2, 3, 4);
+  t.dt = 0.01;
+  u.dt = 0.02;
+  write_set(Format::hdf5, dir / "h5", md, {{"train", {t, u}}});
+  CHECK_THROWS_WITH(convert_dataset(open_dataset(dir / "h5"), dir / "gns", Format::gns),
+                    Contains("split train: GNS holds one dt for the whole data set: trajectory 1 has 0.020000, "
+                             "earlier ones 0.010000"));
+  CHECK_THROWS_WITH(convert_dataset(open_dataset(dir / "h5"), dir / "dmcf", Format::dmcf),
+                    Contains("split train: DMCF data holds one dt (metadata.json): trajectory 1 has 0.020000, "
+                             "earlier ones 0.010000"));
+  CHECK_FALSE(fs::exists(dir / "gns"));
+  CHECK_FALSE(fs::exists(dir / "dmcf"));
+}
