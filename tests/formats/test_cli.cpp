@@ -125,7 +125,7 @@ TEST_CASE("dmcf convert refuses to lose data in one line unless --allow-loss nam
   CHECK(run("inspect " + (dir / "gns")).code == 0);
 }
 
-TEST_CASE("dmcf inspect says when a DMCF data set is planar; a flipped byte is one line naming the file",
+TEST_CASE("dmcf inspect says when a DMCF data set is planar, and a flipped byte is one line naming the file",
           "[data]") {
   TempDir dir;
   fs::create_directories(dir / "dmcf/train");

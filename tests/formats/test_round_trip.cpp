@@ -296,7 +296,7 @@ TEST_CASE("what DMCF cannot hold is refused: step_context and fluid particles of
   CHECK(same_bits(d.splits.at("train").at(0).position, t.position));
 }
 
-TEST_CASE("GNS output needs what its metadata.json requires; a missing radius is refused before anything is "
+TEST_CASE("GNS output needs what its metadata.json requires: a missing radius is refused before anything is "
           "written, degenerate bounds are never written",
           "[data]") {
   TempDir dir;
