@@ -75,7 +75,7 @@ bool is_shared_key(const std::string& key);
 void read_shared_keys(const nlohmann::json& j, Metadata& md, const std::string& file);
 void write_shared_keys(const Metadata& md, nlohmann::json& j);
 
-// Throws "trajectory K: FORMAT cannot hold WHAT, WHAT and WHAT (--allow-loss a,b to leave them out)" for the
+// Throws "trajectory K: FORMAT cannot hold WHAT, WHAT and WHAT (--allow-loss a,b leaves them out)" for the
 // losses whose field options.allow_loss does not name; each loss says what is lost.
 void refuse_losses(const Trajectory& t, Format format, const std::vector<std::pair<Field, std::string>>& losses,
                    const WriteOptions& options);

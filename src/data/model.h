@@ -63,7 +63,7 @@ struct Metadata {
   nlohmann::json extra = nlohmann::json::object();
 };
 
-// Completes `t` from what the data set's metadata says every trajectory has (gravity, walls sampled from the
+// Completes `t` from what the data set's metadata says every trajectory has (dt, gravity, walls sampled from the
 // bounds, forward-difference velocities), where the trajectory has none of its own.
 void complete_from_metadata(Trajectory& t, const Metadata& md);
 
