@@ -1,4 +1,5 @@
 // `dmcf inspect PATH [--json]`: what a data set holds, per split.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -15,7 +16,8 @@ const char* const kUsage =
     "usage: dmcf inspect PATH [--json]\n"
     "  PATH: a GNS directory (metadata.json + *.tfrecord), a DMCF directory or .msgpack.zst file,\n"
     "        or an HDF5 directory or .h5 file. Prints format, splits, trajectories, frames, particles\n"
-    "        per type, dim, dt and bounds; --json prints the same as one JSON object.\n";
+    "        per type, dim (and whether 3D DMCF data without bounds has z = 0 throughout: `dmcf convert`\n"
+    "        writes it as 2D), dt and bounds; --json prints the same as one JSON object.\n";
 
 std::string range(std::int64_t lo, std::int64_t hi) {
   return lo == hi ? std::to_string(lo) : std::to_string(lo) + ".." + std::to_string(hi);
@@ -53,12 +55,16 @@ int cmd_inspect(const Args& args) {
       progress.update(n, d, t);
     }));
   progress.finish();
+  // A DMCF data set stored in 3D with z = 0 throughout, which `dmcf convert` writes as 2D.
+  const bool planar = data::may_be_planar(ds) &&
+                      std::all_of(splits.begin(), splits.end(), [](const auto& s) { return s.planar; });
 
   if (json) {
     nlohmann::json j;
     j["path"] = ds.path;
     j["format"] = data::format_name(ds.format);
     j["dim"] = md.dim;
+    j["planar"] = planar;
     j["dt"] = md.dt > 0 ? nlohmann::json(md.dt) : nlohmann::json();
     j["bounds"] = md.bounds.empty() ? nlohmann::json() : nlohmann::json(md.bounds);
     j["connectivity_radius"] = md.connectivity_radius > 0 ? nlohmann::json(md.connectivity_radius) : nlohmann::json();
@@ -80,7 +86,8 @@ int cmd_inspect(const Args& args) {
     return 0;
   }
 
-  std::printf("%s: %s data set, dim %d\n", ds.path.c_str(), data::format_name(ds.format), md.dim);
+  std::printf("%s: %s data set, dim %d%s\n", ds.path.c_str(), data::format_name(ds.format), md.dim,
+              planar ? " with z = 0 throughout (converts as 2D)" : "");
   std::printf("  dt %s, connectivity radius %s\n", number_or_unknown(md.dt).c_str(),
               number_or_unknown(md.connectivity_radius).c_str());
   std::printf("  bounds ");
