@@ -45,20 +45,9 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
   const int64_t T = t.frames, n = f.particles;
   int64_t dim = t.dim;
   if (options.dim == 2 && t.dim == 3) {  // planar data stored in 3D: drop z when it is 0 everywhere
-    const auto flat = [](const std::vector<float>& v) {
-      for (std::size_t k = 2; k < v.size(); k += 3)
-        if (v[k] != 0) return false;
-      return true;
-    };
-    if (!flat(f.position) || !flat(f.boundary_position) || !flat(f.velocity))
-      fail("a 2D model needs planar data; this 3D trajectory has z != 0");
-    const auto planar = [](std::vector<float>& v) {
-      std::size_t o = 0;
-      for (std::size_t k = 0; k < v.size(); ++k)
-        if (k % 3 != 2) v[o++] = v[k];
-      v.resize(o);
-    };
-    for (auto* v : {&f.position, &f.velocity, &f.boundary_position, &f.boundary_normal, &f.gravity}) planar(*v);
+    if (const std::string z = data::first_nonzero_z(f); !z.empty())
+      fail("a 2D model needs planar data; this 3D trajectory has " + z);
+    data::drop_z(f);
     dim = 2;
   }
 

@@ -35,7 +35,7 @@ check() {
 }
 
 check generate new/data generate --config "$tiny" --out new/data
-check convert new2/gns convert new/data new2/gns --to gns
+check convert new2/dmcf convert new/data new2/dmcf --to dmcf
 check init m/model.pt init --config "$src/configs/demo.yaml" --out m/model.pt
 check train runs/r train --config "$src/configs/demo.yaml" --data new/data --out runs/r "${train_sets[@]}"
 check rollout out/r rollout --model runs/r/model --data new/data --steps 10 --out out/r

@@ -347,7 +347,7 @@ TEST_CASE("rollout: free drops without boundary, --gravity, and rollouts past th
                     Catch::Contains("--gravity: expected 2 components"));
 }
 
-TEST_CASE("load_scenes: a single data file is its own split; a time step and gravity it lacks are the model's", "[eval]") {
+TEST_CASE("load_scenes: a single data file is its own split, and a time step and gravity it lacks are the model's", "[eval]") {
   // canyon.msgpack.zst states neither dt nor gravity.
   const std::string canyon = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/canyon.msgpack.zst";
   const auto nm = dmcf::eval::load_any_model(

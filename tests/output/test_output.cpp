@@ -58,7 +58,7 @@ TEST_CASE("write_file: complete or not at all, replacing the target, parents mad
                     Catch::Contains("f.txt/g.txt") && Catch::Contains("cannot create the directory"));
 }
 
-TEST_CASE("write_directory: a new directory replaces the old one whole; a failure leaves the old one", "[cli]") {
+TEST_CASE("write_directory: a new directory replaces the old one whole, and a failure leaves the old one", "[cli]") {
   TempDir dir;
   const fs::path d = dir.path / "out";
   write_directory(d.string() + "/", [](const fs::path& tmp) { put(tmp / "old.txt", "old"); });
@@ -79,7 +79,7 @@ TEST_CASE("write_directory: a new directory replaces the old one whole; a failur
   CHECK(fs::is_directory(dir.path / "file"));
 }
 
-TEST_CASE("check_target: a missing path or an empty directory is free; anything else needs overwrite", "[cli]") {
+TEST_CASE("check_target: a missing path or an empty directory is free, anything else needs overwrite", "[cli]") {
   TempDir dir;
   CHECK_NOTHROW(check_target((dir.path / "missing").string(), false));
   fs::create_directories(dir.path / "empty");
