@@ -8,7 +8,11 @@ frame_dt: 0.0025
 domain: [[0, 1.2], [0, 0.6]]
 solver:
   spacing: 0.01
-  sound_speed: 28         # 10 x sqrt(2 g 0.4 m)
+  # c0 >= 10 x the fastest flow (Mach <= 0.1): the run-up at the far wall reaches 3.3 m/s, so c0 = 28 (10 x
+  # the 2.8 m/s of a fall from the column's top) gives Mach 0.12 there and density errors of up to 6.9% at
+  # the impact (the 5% limit failed). 55 m/s, the recipe's, keeps them within 1.7% at the same 64 substeps per
+  # frame, and the front nearer the experiment.
+  sound_speed: 55
   artificial_viscosity: 0.1
 scenes:
   - name: dam_break

@@ -45,9 +45,10 @@ scenes:
     gravity: [0, -9.81]
     fluids:
       - box: {min: [0, 0], max: [1, 0.25]}
+  # In the box like every scene of the data set: without walls the sheet that the collision squeezes out
+  # sideways leaves the unit box after 0.9 s (drops.yaml runs the wall-less collision for 0.5 s).
   - name: drops_no_gravity
     split: test
-    walls: false
     fluids:
       - ball: {center: [0.35, 0.5], radius: 0.08}
         velocity: [0.5, 0]

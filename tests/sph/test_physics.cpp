@@ -51,7 +51,7 @@ TEST_CASE("dam break front follows Koshizuka & Oka within 10% up to T = 2.5", "[
   const GeneratorConfig c = test::config_from(R"(
 dim: 2
 domain: [[0, 1.2], [0, 0.6]]
-solver: {spacing: 0.02, sound_speed: 28, artificial_viscosity: 0.1}
+solver: {spacing: 0.02, sound_speed: 55, artificial_viscosity: 0.1}
 scenes:
   - gravity: [0, -9.81]
     fluids: [{box: {min: [0, 0], max: [0.2, 0.4]}}]
