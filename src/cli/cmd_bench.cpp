@@ -87,6 +87,8 @@ Row bench_size(StepModel& model, long n, double dx, int steps, int sph_frames) {
   SceneState s;
   s.positions = as_tensor(setup.fluid, dim);
   s.velocities = at::zeros_like(s.positions);
+  // A model that reads earlier frames (gns) sees the block at rest through them.
+  if (model.input_frames() > 1) s.previous = s.positions.unsqueeze(0).repeat({model.input_frames() - 1, 1, 1});
   s.gravity = at::tensor(std::vector<double>(scene.gravity.begin(), scene.gravity.begin() + dim)).to(at::kFloat);
   s.boundary = as_tensor(setup.boundary, dim);
   s.boundary_normals = as_tensor(setup.boundary_normal, dim);
