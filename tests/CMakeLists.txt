@@ -3,7 +3,7 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 # dmcf_add_test(NAME LABEL l SOURCES... LIBS ...): a Catch2 executable whose test cases ctest discovers,
-# labelled for `ctest -L` (ops, data, sph, train, eval, cli, cuda, python).
+# labelled for `ctest -L` (ops, data, sph, train, eval, cli, configs, cuda, python).
 function(dmcf_add_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
@@ -16,7 +16,7 @@ function(dmcf_add_test name)
   catch_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" ENVIRONMENT "OMP_NUM_THREADS=2")
 endfunction()
 
-foreach(dir support ops modules models formats sph metrics render export train eval cli demo cuda bench)
+foreach(dir support ops modules models formats sph metrics render export train eval cli configs demo cuda bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
