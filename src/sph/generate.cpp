@@ -106,7 +106,7 @@ SceneOutcome run_scene(const Scene& scene, const GeneratorConfig& c, std::int64_
     }
     if (after_ramp) energy_min = std::min(energy_min, d.energy);
     sim.write_frame(&out.position[f * n * dim], &out.velocity[f * n * dim]);
-    if (on_frame) on_frame(long(f), long(T));
+    if (on_frame) on_frame(long(f), long(T), sim);
   }
   res.ok = true;
   return res;
@@ -171,7 +171,7 @@ GenerateSummary generate_dataset(const GeneratorConfig& c, const std::string& ou
                               {"max_density_error", res.max_density_error}});
       };
       const auto frame_fn = [&](const std::string& name) {
-        return [&, name](long f, long frames) {
+        return [&, name](long f, long frames, const Simulation&) {
           if (o.progress) o.progress(name, done, total, f, frames);
         };
       };

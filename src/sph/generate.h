@@ -27,8 +27,9 @@ struct SceneOutcome {
   int substeps = 0;
 };
 
-// Called after every simulated frame (frame index, frames).
-using FrameFn = std::function<void(long frame, long frames)>;
+// Called after every simulated frame that passed the checks (frame index, frames, the simulation in that frame's
+// state).
+using FrameFn = std::function<void(long frame, long frames, const Simulation& sim)>;
 
 // Simulates one scene for c.frames frames into `out` (positions, velocities, boundary samples, gravity, dt,
 // mass), checking every frame. `fluid_type` is the particle type id written.
