@@ -21,7 +21,7 @@ function(dmcf_add_test name)
   catch_discover_tests(${name} EXTRA_ARGS -w NoTests PROPERTIES ${properties})
 endfunction()
 
-foreach(dir support output ops modules models formats sph metrics render export config train eval cli configs demo cuda bench)
+foreach(dir support output ops modules models formats sph metrics render export train eval cli configs demo cuda bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

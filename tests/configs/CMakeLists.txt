@@ -5,3 +5,6 @@ add_test(NAME model_configs
 set_tests_properties(model_configs PROPERTIES LABELS "configs" ENVIRONMENT "OMP_NUM_THREADS=1")
 
 dmcf_add_test(test_data_configs LABEL configs SOURCES test_data_configs.cpp LIBS dmcf_sph)
+
+# The reference configs' effective training settings against tables written from the reference's configs.
+dmcf_add_test(test_config LABEL train SOURCES test_reference_recipes.cpp LIBS dmcf_config)
