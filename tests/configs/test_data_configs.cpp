@@ -20,10 +20,14 @@ namespace {
 const fs::path kDataConfigs = fs::path(DMCF_SOURCE_DIR) / "configs" / "data";
 const std::string kCasePrefix = "configs/data/";
 
-void fixed_scenes_pass(const std::string& file) {
+// Every fixed scene of `file`, or only scene `only` (for configs whose scenes take minutes each).
+void fixed_scenes_pass(const std::string& file, int only = -1) {
   const GeneratorConfig c = load_config((kDataConfigs / file).string());
   REQUIRE(!c.scenes.empty());
-  for (const FixedScene& f : c.scenes) {
+  REQUIRE(only < int(c.scenes.size()));
+  for (std::size_t k = 0; k < c.scenes.size(); ++k) {
+    if (only >= 0 && int(k) != only) continue;
+    const FixedScene& f = c.scenes[k];
     dmcf::data::Trajectory t;
     const SceneOutcome res = run_scene(f.scene, c, 0, t);
     INFO(file << ": scene '" << f.scene.name << "' failed at frame " << res.failed_frame << ": " << res.reason);
@@ -39,13 +43,27 @@ void fixed_scenes_pass(const std::string& file) {
     fixed_scenes_pass(file);                                                                             \
   }
 
+// One test case per scene: ctest runs them side by side.
+#define FIXED_SCENE_CASE(file, k, n)                                                                        \
+  TEST_CASE("configs/data/" file ": fixed scene " #k " of " #n " passes the generator's checks over all frames", \
+            "[configs]") {                                                                                  \
+    fixed_scenes_pass(file, k);                                                                             \
+  }
+
 FIXED_SCENES_CASE("column_1d.yaml")
 FIXED_SCENES_CASE("dam_break_2d.yaml")
 FIXED_SCENES_CASE("demo.yaml")
 FIXED_SCENES_CASE("drops.yaml")
 FIXED_SCENES_CASE("hydrostatic_10cm.yaml")
 FIXED_SCENES_CASE("hydrostatic_25cm.yaml")
-FIXED_SCENES_CASE("wbc_sph_2d.yaml")
+FIXED_SCENE_CASE("wbc_sph_2d.yaml", 0, 4)
+FIXED_SCENE_CASE("wbc_sph_2d.yaml", 1, 4)
+FIXED_SCENE_CASE("wbc_sph_2d.yaml", 2, 4)
+FIXED_SCENE_CASE("wbc_sph_2d.yaml", 3, 4)
+
+TEST_CASE("configs/data/wbc_sph_2d.yaml: its 4 fixed scenes are the ones tested one by one", "[configs]") {
+  CHECK(load_config((kDataConfigs / "wbc_sph_2d.yaml").string()).scenes.size() == 4);
+}
 
 TEST_CASE("configs/data: every config with fixed scenes has its test case here", "[configs]") {
   std::set<std::string> cases;  // the config file each "configs/data/FILE: ..." test case names
