@@ -9,7 +9,7 @@ dmcf_add_test(test_render LABEL eval
   LIBS dmcf_render dmcf_cli_args GIF::GIF PkgConfig::FONTCONFIG PkgConfig::LIBAV ${HDF5_C_LIBRARIES})
 target_include_directories(test_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
-# Not a test: ms per rendered frame (README figure).
+# Not a test: ms per rendered frame (docs/benchmarks.md).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})
 target_include_directories(bench_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
