@@ -411,7 +411,7 @@ class DmcfReader final : public TrajectoryReader {
     out = std::move(pending_.back());
     pending_.pop_back();
     try {
-      if (md_.dim == 2 && out.dim == 3) drop_z(out);
+      if (md_.dim == 2 && out.dim == 3) drop_z(out, "metadata.json says dim 2 (z = 0)");
       out.particle_type.assign(std::size_t(out.particles), fluid_type_);
       complete_from_metadata(out, md_);
     } catch (const std::runtime_error& e) {
@@ -538,9 +538,9 @@ std::string first_nonzero_z(const Trajectory& t) {
   return "";
 }
 
-void drop_z(Trajectory& t) {
+void drop_z(Trajectory& t, const std::string& expected) {
   const std::string z = first_nonzero_z(t);
-  if (!z.empty()) throw std::runtime_error("metadata.json says dim 2 (z = 0), but " + z);
+  if (!z.empty()) throw std::runtime_error(expected + ", but " + z);
   for (auto* v : {&t.position, &t.velocity, &t.gravity, &t.boundary_position, &t.boundary_normal}) {
     std::size_t o = 0;
     for (std::size_t k = 0; k < v->size(); ++k)

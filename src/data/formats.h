@@ -47,8 +47,9 @@ std::int64_t dmcf_fluid_type(const Metadata& md);
 // "" when z is 0 in every position, velocity, gravity, boundary sample and normal of a 3D trajectory, else where
 // it is not ("position z = 0.5 at frame 3, particle 2"); 3D only.
 std::string first_nonzero_z(const Trajectory& t);
-// A planar 3D trajectory as 2D; throws std::runtime_error (first_nonzero_z) when it is not planar.
-void drop_z(Trajectory& t);
+// A planar 3D trajectory as 2D; when it is not planar, throws std::runtime_error "<expected>, but <where z is
+// not 0>" (first_nonzero_z).
+void drop_z(Trajectory& t, const std::string& expected);
 // Non-fluid particles must be static; they become boundary samples with estimated normals. Trajectories
 // without boundary samples get walls sampled from the bounds when options.walls is set; missing velocities
 // become forward differences (forward_difference_velocity), as in the reference conversion.

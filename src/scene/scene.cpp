@@ -45,9 +45,11 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
   const int64_t T = t.frames, n = f.particles;
   int64_t dim = t.dim;
   if (options.dim == 2 && t.dim == 3) {  // planar data stored in 3D: drop z when it is 0 everywhere
-    if (const std::string z = data::first_nonzero_z(f); !z.empty())
-      fail("a 2D model needs planar data; this 3D trajectory has " + z);
-    data::drop_z(f);
+    try {
+      data::drop_z(f, "a 2D model needs planar data (z = 0)");
+    } catch (const std::runtime_error& e) {
+      fail(e.what());
+    }
     dim = 2;
   }
 
