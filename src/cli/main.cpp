@@ -1,7 +1,5 @@
 // `dmcf SUBCOMMAND [args...]`: dispatches to the subcommands of commands.h. Errors from any subcommand are
 // reported as one line on stderr with a non-zero exit; SIGINT/SIGTERM remove the outputs being written.
-#include <c10/util/Exception.h>
-
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -9,6 +7,7 @@
 
 #include "cli/commands.h"
 #include "output/output.h"
+#include "runtime/error_line.h"
 
 namespace dmcf::cli {
 
@@ -35,20 +34,6 @@ const std::vector<Command>& commands() {
 
 namespace {
 
-// One line of an error: LibTorch's carry a backtrace and TorchScript's a traceback, whose last line is the
-// error itself.
-std::string one_line(const std::exception& e) {
-  const auto* te = dynamic_cast<const c10::Error*>(&e);
-  std::string text = te ? te->msg() : e.what();
-  const auto blank = [](char c) { return c == '\n' || c == ' '; };
-  while (!text.empty() && blank(text.back())) text.pop_back();
-  while (!text.empty() && blank(text.front())) text.erase(0, 1);
-  const bool traceback = text.find("Traceback of TorchScript") != std::string::npos;
-  const std::size_t cut = traceback ? text.rfind('\n') : text.find('\n');
-  if (cut == std::string::npos) return text;
-  return traceback ? text.substr(cut + 1) : text.substr(0, cut);
-}
-
 void print_usage(std::FILE* out) {
   std::fprintf(out, "usage: dmcf COMMAND [ARGS...]\n\ncommands:\n");
   for (const auto& c : dmcf::cli::commands()) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
@@ -69,7 +54,7 @@ int main(int argc, char** argv) {
       dmcf::output::handle_interrupts();
       return c.run(dmcf::cli::Args(argv + 2, argv + argc));
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "dmcf %s: error: %s\n", c.name, one_line(e).c_str());
+      std::fprintf(stderr, "dmcf %s: error: %s\n", c.name, dmcf::error_line(e).c_str());
       return 1;
     }
   }

@@ -16,13 +16,12 @@
 #include "data/progress.h"
 #include "models/model_file.h"
 #include "output/output.h"
+#include "runtime/error_line.h"
 
 namespace fs = std::filesystem;
 
 namespace dmcf::eval {
 namespace {
-
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
 // An exported module (src/export) as a StepModel, so that exported and native models share one rollout.
 class ScriptedModel : public StepModel {
@@ -48,7 +47,7 @@ class ScriptedModel : public StepModel {
       r.velocities = e.at(1).toTensor();
       return r;
     } catch (const c10::Error& e) {
-      throw std::runtime_error(path_ + ": forward failed: " + first_line(e.msg()));
+      throw std::runtime_error(path_ + ": forward failed: " + error_line(e));
     }
   }
   int dim() const override { return dim_; }
@@ -103,7 +102,7 @@ NamedModel load_any_model(const std::string& path) {
     try {
       m = torch::jit::load(path);
     } catch (const c10::Error& e) {
-      throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + first_line(e.msg()) +
+      throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + error_line(e) +
                                ")");
     }
     if (!m.find_method("forward")) throw;

@@ -12,6 +12,7 @@
 
 #include "models/dmcf.h"
 #include "output/output.h"
+#include "runtime/error_line.h"
 
 namespace dmcf {
 namespace {
@@ -79,7 +80,7 @@ void export_torchscript(const LoadedModel& loaded, const std::string& out_path) 
       m.save(tmp.string());
     } catch (const c10::Error& e) {
       throw std::runtime_error(out_path + ": cannot write the TorchScript file (" +
-                               e.msg().substr(0, e.msg().find('\n')) + ")");
+                               error_line(e) + ")");
     }
   });
 }

@@ -11,6 +11,7 @@
 #include "models/gns.h"
 #include "models/pointnet.h"
 #include "output/output.h"
+#include "runtime/error_line.h"
 
 namespace dmcf {
 
@@ -35,7 +36,7 @@ void save_model(const std::string& path, const config::Config& config, StepModel
     try {
       archive.save_to(tmp.string());
     } catch (const c10::Error& e) {
-      throw std::runtime_error(path + ": cannot write the model file (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+      throw std::runtime_error(path + ": cannot write the model file (" + error_line(e) + ")");
     }
   });
 }
@@ -45,7 +46,7 @@ LoadedModel load_model(const std::string& path) {
   try {
     archive.load_from(path);
   } catch (const c10::Error& e) {
-    throw std::runtime_error(path + ": not a dmcf model file (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+    throw std::runtime_error(path + ": not a dmcf model file (" + error_line(e) + ")");
   }
   c10::IValue text;
   if (!archive.try_read("dmcf_config", text) || !text.isString())
@@ -57,7 +58,7 @@ LoadedModel load_model(const std::string& path) {
     m.model->load(archive);
   } catch (const c10::Error& e) {
     throw std::runtime_error(path + ": the parameters do not match its config (" +
-                             e.msg().substr(0, e.msg().find('\n')) + ")");
+                             error_line(e) + ")");
   }
   return m;
 }

@@ -19,6 +19,7 @@
 #include "models/layers.h"
 #include "models/model_file.h"
 #include "output/output.h"
+#include "runtime/error_line.h"
 #include "modules/neighbors.h"
 
 namespace fs = std::filesystem;
@@ -96,7 +97,7 @@ void save_checkpoint(const fs::path& run, int64_t iteration, int world_size, Ste
 }
 
 std::runtime_error unusable(const std::string& what, const c10::Error& e) {
-  return std::runtime_error(what + ": not a usable checkpoint (" + e.msg().substr(0, e.msg().find('\n')) + ")");
+  return std::runtime_error(what + ": not a usable checkpoint (" + error_line(e) + ")");
 }
 
 // Restores the state (`what` names its source in errors); checkpoints from before world_size count as 1.
