@@ -2,12 +2,8 @@
 #   DMCF_WITH_CUDA  build and register the CUDA kernels; ON by default when the LibTorch found has CUDA.
 #   DMCF_HAVE_NVCC  nvcc was found: kernels/cuda/*.cu are compiled (with a CPU-only LibTorch as the target
 #                   dmcf_cuda_kernels_check, compile-only, so CI sees CUDA compile errors without a GPU).
-# CMAKE_CUDA_ARCHITECTURES defaults to 90 (H100/H200); scripts/gpu_check.sh passes it explicitly.
-if(TARGET torch_cuda OR TARGET c10_cuda OR TORCH_CUDA_LIBRARIES)
-  set(DMCF_TORCH_HAS_CUDA ON)
-else()
-  set(DMCF_TORCH_HAS_CUDA OFF)
-endif()
+# The GPU architectures: TORCH_CUDA_ARCH_LIST (cmake/DmcfDependencies.cmake) with a CUDA LibTorch, whose CMake
+# config then turns CMAKE_CUDA_ARCHITECTURES off; CMAKE_CUDA_ARCHITECTURES (default 90) for the compile check.
 option(DMCF_WITH_CUDA "Build the CUDA kernels of the operators (needs a LibTorch with CUDA)" ${DMCF_TORCH_HAS_CUDA})
 if(DMCF_WITH_CUDA AND NOT DMCF_TORCH_HAS_CUDA)
   message(FATAL_ERROR "dmcf: DMCF_WITH_CUDA=ON needs a LibTorch built with CUDA; the one found "
@@ -31,7 +27,12 @@ if(CMAKE_CUDA_COMPILER)
   endif()
   enable_language(CUDA)
   find_package(CUDAToolkit REQUIRED)
-  message(STATUS "dmcf: nvcc ${CMAKE_CUDA_COMPILER_VERSION}, CUDA architectures ${CMAKE_CUDA_ARCHITECTURES}, "
+  if(DMCF_TORCH_HAS_CUDA)
+    set(DMCF_CUDA_ARCHS "${TORCH_CUDA_ARCH_LIST}")
+  else()
+    set(DMCF_CUDA_ARCHS "${CMAKE_CUDA_ARCHITECTURES}")
+  endif()
+  message(STATUS "dmcf: nvcc ${CMAKE_CUDA_COMPILER_VERSION}, CUDA architectures ${DMCF_CUDA_ARCHS}, "
                  "CUDA kernels registered: ${DMCF_WITH_CUDA}")
 else()
   set(DMCF_HAVE_NVCC OFF)

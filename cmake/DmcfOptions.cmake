@@ -1,6 +1,9 @@
 # Build options, warnings, compiler cache and the sanitizer build type.
 option(DMCF_BUILD_TESTS "Build the test suite and the benchmarks" ON)
 option(DMCF_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
+# OFF: `dmcf render` writes GIF and PNG only, without FFmpeg's libraries (~140 shared libraries, ~170 MB), as
+# the GPU check's bundle of programs (scripts/gpu_check.sh --prepare) is built.
+option(DMCF_WITH_VIDEO "MP4 output of dmcf render (FFmpeg's libavcodec)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -172,4 +172,10 @@ std::string matmul_precision() {
   return handle.call();
 }
 
+bool cuda_kernels_registered() {
+  static const bool registered =
+      c10::Dispatcher::singleton().findSchemaOrThrow("dmcf::cconv", "").hasKernelForDispatchKey(c10::DispatchKey::CUDA);
+  return registered;
+}
+
 }  // namespace dmcf::ops

@@ -21,7 +21,11 @@ function(dmcf_add_test name)
   catch_discover_tests(${name} EXTRA_ARGS -w NoTests PROPERTIES ${properties})
 endfunction()
 
+# render and demo write MP4s: a build without them (DMCF_WITH_VIDEO=OFF, the GPU check's bundle) leaves them out.
 foreach(dir support output ops modules models formats sph metrics render export train eval cli configs demo cuda bench)
+  if(NOT DMCF_WITH_VIDEO AND (dir STREQUAL "render" OR dir STREQUAL "demo"))
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -5,6 +5,7 @@
 // the spacing when the finest search radius is twice it; WBC-SPH data have dx = radius()), resting in the
 // lower corner of a square (cubic) tank, under gravity. The model reads the tank's surface samples as its
 // boundary (~1200 of them); the SPH solver runs the same tank with its wall layers.
+#include <torch/cuda.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "config/config.h"
 #include "models/model_file.h"
 #include "runtime/compute.h"
+#include "runtime/device.h"
 #include "sph/solver.h"
 
 namespace dmcf::cli {
@@ -27,7 +29,7 @@ namespace {
 
 const char* const kUsage =
     "usage: dmcf bench (--model M | --config C) [--particles N[,N...]] [--steps K] [--sph-frames F]\n"
-    "                  [--threads T] [--spacing DX] [--precision P]\n"
+    "                  [--threads T] [--spacing DX] [--precision P] [--device D]\n"
     "  --model M         a model file (dmcf init, import-tf, train)\n"
     "  --config C        a model config: the model with random weights\n"
     "  --particles N,..  fluid particle counts, default 2304,15000 (the WaterRamps and WBC-SPH sizes)\n"
@@ -36,16 +38,22 @@ const char* const kUsage =
     "  --threads T       CPU threads, default 2\n"
     "  --spacing DX      particle spacing of the scene in m, default half the model's finest search radius\n"
     "  --precision P     float32 (default) or bfloat16 products in the convolutions (CPUs with AVX512-BF16)\n"
+    "  --device D        where the model steps: auto (default: the first GPU, else the CPU), cpu, cuda, cuda:N\n"
     "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
 
-// Median of fn's wall time in ms over `reps` runs after `warmup` runs.
+// Median of fn's wall time in ms over `reps` runs after `warmup` runs; on a GPU each run ends when its kernels
+// have finished.
 template <typename F>
-double median_ms(F&& fn, int warmup, int reps) {
-  for (int i = 0; i < warmup; ++i) fn();
+double median_ms(F&& fn, int warmup, int reps, c10::Device device = c10::kCPU) {
+  const auto run = [&] {
+    fn();
+    if (device.is_cuda()) torch::cuda::synchronize(device.index());
+  };
+  for (int i = 0; i < warmup; ++i) run();
   std::vector<double> t;
   for (int i = 0; i < reps; ++i) {
     const auto a = std::chrono::steady_clock::now();
-    fn();
+    run();
     t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
   }
   std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
@@ -78,7 +86,7 @@ struct Row {
   double model_ms, sph_ms;
 };
 
-Row bench_size(StepModel& model, long n, double dx, int steps, int sph_frames) {
+Row bench_size(StepModel& model, long n, double dx, int steps, int sph_frames, c10::Device device) {
   const int dim = model.dim();
   const sph::Scene scene = tank_scene(dim, n, dx);
   sph::SolverParams params;
@@ -93,9 +101,10 @@ Row bench_size(StepModel& model, long n, double dx, int steps, int sph_frames) {
   s.boundary = as_tensor(setup.boundary, dim);
   s.boundary_normals = as_tensor(setup.boundary_normal, dim);
   Row r{s.positions.size(0), s.boundary.size(0), 0, NAN};
+  s = on_device(s, device);
   {
     torch::NoGradGuard no_grad;
-    r.model_ms = median_ms([&] { model.step(s); }, 2, steps);
+    r.model_ms = median_ms([&] { model.step(s); }, 2, steps, device);
   }
   if (sph_frames > 0) {
     sph::Simulation sim(scene, params);
@@ -110,7 +119,7 @@ int cmd_bench(const Args& args) {
   std::string model_path, config_path;
   std::vector<long> counts;
   long steps = 10, sph_frames = 5, threads = 2;
-  std::string precision = "float32";
+  std::string precision = "float32", device_spec = "auto";
   double spacing = 0;
   ArgParser p("dmcf bench", kUsage);
   p.value("--model", &model_path).value("--config", &config_path).custom("--particles", [&](const std::string& v) {
@@ -119,7 +128,9 @@ int cmd_bench(const Args& args) {
   p.integer("--steps", &steps, 1L).integer("--sph-frames", &sph_frames, 0L).integer("--threads", &threads, 1L);
   p.real("--spacing", &spacing, 0, true);
   add_precision_flag(p, precision);
+  add_device_flag(p, device_spec);
   if (const auto code = p.parse(args)) return *code;
+  const c10::Device device = resolve_device(device_spec);
   if (model_path.empty() == config_path.empty()) return p.fail("give one of --model and --config");
   if (counts.empty()) counts = {2304, 15000};
   configure_compute(static_cast<int>(threads), precision);
@@ -133,14 +144,16 @@ int cmd_bench(const Args& args) {
     model = build_model(config::load_config(config_path));
     name = config_path + " (random weights)";
   }
+  model->to(device);
   model->eval();
   const double dx = spacing > 0 ? spacing : model->radius() / 2;
-  std::printf("%s: %dD, spacing %g, dt %g s; %ld threads, %s products; median of %ld model steps and %ld SPH "
-              "frames\n\n",
-              name.c_str(), model->dim(), dx, model->dt(), threads, precision.c_str(), steps, sph_frames);
+  std::printf("%s: %dD, spacing %g, dt %g s; model on %s, %ld threads, %s products; median of %ld model steps "
+              "and %ld SPH frames\n\n",
+              name.c_str(), model->dim(), dx, model->dt(), device.str().c_str(), threads, precision.c_str(), steps,
+              sph_frames);
   std::printf("| fluid | boundary | model ms/frame | SPH ms/frame | model/SPH |\n|---|---|---|---|---|\n");
   for (const long n : counts) {
-    const Row r = bench_size(*model, n, dx, static_cast<int>(steps), static_cast<int>(sph_frames));
+    const Row r = bench_size(*model, n, dx, static_cast<int>(steps), static_cast<int>(sph_frames), device);
     if (sph_frames > 0)
       std::printf("| %ld | %ld | %.1f | %.1f | %.3f |\n", r.fluid, r.boundary, r.model_ms, r.sph_ms,
                   r.model_ms / r.sph_ms);

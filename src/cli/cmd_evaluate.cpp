@@ -8,6 +8,7 @@
 #include "data/progress.h"
 #include "eval/evaluate.h"
 #include "runtime/compute.h"
+#include "runtime/device.h"
 
 namespace dmcf::cli {
 
@@ -37,6 +38,7 @@ int cmd_evaluate(const Args& args) {
   p.integer("--sinkhorn-particles", &o.metrics.sinkhorn_particles, int64_t(1));
   add_common_flags(p, f);
   if (const auto code = p.parse(args)) return *code;
+  f.rollout.device = resolve_device(f.device);
   o.advection = !baseline.empty();
   if (o.models.empty() && !o.advection) return p.fail("--model (or --baseline advection) is required");
   if (!o.labels.empty() && o.labels.size() != o.models.size())

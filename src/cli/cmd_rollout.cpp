@@ -9,6 +9,7 @@
 #include "eval/rollout.h"
 #include "output/output.h"
 #include "runtime/compute.h"
+#include "runtime/device.h"
 
 namespace dmcf::cli {
 
@@ -26,10 +27,11 @@ int cmd_rollout(const Args& args) {
   p.value("--model", &model).required();
   add_common_flags(p, f);
   if (const auto code = p.parse(args)) return *code;
+  f.rollout.device = resolve_device(f.device);
   output::check_target(f.out, f.overwrite);
   configure_compute(f.threads, f.precision);
 
-  const eval::NamedModel m = eval::load_any_model(model);
+  const eval::NamedModel m = eval::load_any_model(model, f.rollout.device);
   const auto scenes = eval::load_scenes(f.data, f.split, eval::scene_options(m, f.rollout));
   eval::check_scenes(*m.model, m.file, scenes);
   f.rollout.progress = data::Progress::stderr_is_terminal();

@@ -6,9 +6,11 @@
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "cli/common_flags.h"
 #include "data/progress.h"
 #include "output/output.h"
 #include "runtime/compute.h"
+#include "runtime/device.h"
 #include "train/trainer.h"
 
 namespace dmcf::cli {
@@ -16,12 +18,14 @@ namespace dmcf::cli {
 int cmd_train(const Args& args) {
   const char* usage =
       "usage: dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume | --overwrite]\n"
-      "                  [--threads N]\n"
+      "                  [--threads N] [--device D]\n"
       "  trains the config's model on its data (data.path, or --data) into RUN (default runs/<config name>):\n"
       "  RUN/config.yaml (the effective config), RUN/metrics.csv, RUN/checkpoints/, RUN/model. An existing RUN\n"
       "  is continued from its last checkpoint with --resume, replaced with --overwrite, and refused otherwise.\n"
       "  data parallel with WORLD_SIZE > 1 (RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT; DMCF_DIST_TIMEOUT\n"
-      "  seconds, default 60): start it as scripts/launch.sh --nproc N -- dmcf train ...\n";
+      "  seconds, default 60): start it as scripts/launch.sh --nproc N -- dmcf train ... or torchrun --no-python\n"
+      "  --nproc-per-node N dmcf train ...; ranks on GPUs take cuda:LOCAL_RANK and NCCL, on the CPU Gloo.\n"
+      "  --device D  auto (default: the first GPU, else the CPU), cpu, cuda or cuda:N\n";
   std::string config, data, out;
   std::vector<std::string> overrides;
   train::RunOptions run;
@@ -33,9 +37,15 @@ int cmd_train(const Args& args) {
   ArgParser p("dmcf train", usage);
   p.value("--config", &config).required().value("--data", &data).value("--out", &out).repeated("--set", &overrides);
   bool overwrite = false;
+  std::string device = "auto";
   p.flag("--resume", &run.resume).integer("--threads", &threads, 1);
   add_overwrite_flag(p, overwrite);
+  add_device_flag(p, device);
   if (const auto code = p.parse(args)) return *code;
+  run.device = resolve_device(device);
+  // One GPU per rank: "auto" and "cuda" mean this rank's, LOCAL_RANK (as torchrun's ranks take theirs).
+  if (run.device.is_cuda() && run.dist.world_size > 1 && (device == "auto" || device == "cuda"))
+    run.device = resolve_device("cuda:" + std::to_string(run.dist.local_rank));
   if (run.resume && overwrite) return p.fail("--resume and --overwrite exclude each other");
   if (!data.empty()) {  // a single-quoted YAML scalar takes any path
     std::string quoted = "'";

@@ -1,6 +1,11 @@
 #include "cli/common_flags.h"
 
+#include "runtime/device.h"
+
 namespace dmcf::cli {
+
+#define DEVICE_HELP "  --device D          auto (default: the first GPU, else the CPU), cpu, cuda or cuda:N\n"
+const char* const kDeviceHelp = DEVICE_HELP;
 
 const char* const kCommonFlagsHelp =
     "  --data DIR          the data set (GNS, DMCF or HDF5)\n"
@@ -18,7 +23,9 @@ const char* const kCommonFlagsHelp =
     "  --seed N            noise and subsampling draws (default 0)\n"
     "  --threads N         intra-op threads (default: one per core)\n"
     "  --precision P       float32 (default) or bfloat16: the convolutions' dense products in bfloat16, about\n"
-    "                      2e-3 relative off, faster on CPUs with AVX512-BF16 (builds for other CPUs refuse it)\n";
+    "                      2e-3 relative off, faster on CPUs with AVX512-BF16 (builds for other CPUs refuse it)\n"
+    DEVICE_HELP;
+#undef DEVICE_HELP
 
 void add_common_flags(ArgParser& p, CommonFlags& f) {
   eval::RolloutOptions& r = f.rollout;
@@ -43,6 +50,14 @@ void add_common_flags(ArgParser& p, CommonFlags& f) {
   });
   p.integer("--seed", &r.seed, std::uint64_t(0)).integer("--threads", &f.threads, 1);
   add_precision_flag(p, f.precision);
+  add_device_flag(p, f.device);
+}
+
+void add_device_flag(ArgParser& p, std::string& device) {
+  p.custom("--device", [&device](const std::string& v) {
+    if (!is_device_spec(v)) throw BadValue("auto, cpu, cuda or cuda:N");
+    device = v;
+  });
 }
 
 void add_precision_flag(ArgParser& p, std::string& precision) {

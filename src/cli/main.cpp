@@ -7,6 +7,7 @@
 
 #include "cli/commands.h"
 #include "output/output.h"
+#include "runtime/device.h"
 #include "runtime/error_line.h"
 
 namespace dmcf::cli {
@@ -53,6 +54,9 @@ int main(int argc, char** argv) {
     try {
       dmcf::output::handle_interrupts();
       return c.run(dmcf::cli::Args(argv + 2, argv + argc));
+    } catch (const dmcf::DeviceUnavailable& e) {  // a usage error, on one line: the usage would not help
+      std::fprintf(stderr, "dmcf %s: error: %s\n", c.name, e.what());
+      return 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "dmcf %s: error: %s\n", c.name, dmcf::error_line(e).c_str());
       return 1;

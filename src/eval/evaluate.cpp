@@ -225,7 +225,7 @@ void evaluate(const EvaluateOptions& o) {
   std::vector<NamedModel> named;
   std::vector<ModelRun> runs;
   for (std::size_t k = 0; k < o.models.size(); ++k) {
-    named.push_back(load_any_model(o.models[k]));
+    named.push_back(load_any_model(o.models[k], o.rollout.device));
     const NamedModel& nm = named.back();
     runs.push_back({o.labels.empty() ? default_label(nm.path) : o.labels[k], nm.file, nm.model, {}, {}, 0, 0, 0});
   }

@@ -1,4 +1,4 @@
-// `dmcf evaluate` (issue 6): rollouts of several models on one split, scored per frame with the paper's and
+// `dmcf evaluate`: rollouts of several models on one split, scored per frame with the paper's and
 // LagrangeBench's metrics (src/metrics), averaged per trajectory and overall, written as metrics.csv,
 // results.json, results.md and metrics.png.
 #pragma once

@@ -87,12 +87,12 @@ void write_dataset(hid_t loc, const char* name, hid_t type, const at::Tensor& t,
 
 }  // namespace
 
-NamedModel load_any_model(const std::string& path) {
+NamedModel load_any_model(const std::string& path, c10::Device device) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw std::runtime_error("model '" + path + "': no such file");
   NamedModel out{path, fs::path(path).filename().string(), nullptr, {}};
   try {
-    LoadedModel loaded = load_model(path);
+    LoadedModel loaded = load_model(path, device);
     out.model = loaded.model;
     out.gravity = loaded.config.data.gravity;
     return out;
@@ -100,7 +100,7 @@ NamedModel load_any_model(const std::string& path) {
     // Not a model file: an exported TorchScript module has a forward method (a model file's archive has none).
     torch::jit::Module m;
     try {
-      m = torch::jit::load(path);
+      m = torch::jit::load(path, device);
     } catch (const c10::Error& e) {
       throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + error_line(e) +
                                ")");
@@ -258,6 +258,7 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
       st.positions = st.positions + offset;
       if (st.previous.defined()) st.previous = st.previous + offset;
     }
+    st = on_device(st, o.device);
     const double scale = std::pow(1.0 / o.subsample, 1.0 / double(dim));
     const auto scaled = [&](SceneState x) {
       x.positions = x.positions / scale;
@@ -276,7 +277,7 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
         step.velocities = step.velocities * scale;
       }
       st = scene::advance(st, step);
-      r.position[f].index_copy_(0, fluid_rows, st.positions.to(at::kFloat));
+      r.position[f].index_copy_(0, fluid_rows, st.positions.to(at::kCPU, at::kFloat));
       if (finite && !at::isfinite(st.positions).all().item<bool>()) {
         finite = false;
         std::fprintf(stderr, "%s: %s: non-finite positions from frame %lld on\n", label.c_str(), s.name.c_str(),

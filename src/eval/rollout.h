@@ -1,4 +1,4 @@
-// Rollouts (issue 6, "Rollout and evaluation"): any StepModel, a model file or an exported TorchScript file
+// Rollouts: any StepModel, a model file or an exported TorchScript file
 // alike, rolled out on the scenes of a data split from the first usable ground-truth frame, fed its own
 // output, and written as rollout.h5 (the layout src/render/rollout_file.h reads). The robustness protocols of
 // the paper (input noise, Table 9; subsampling with scaled kernels, Table 10) are options of the rollout.
@@ -25,9 +25,9 @@ struct NamedModel {
 };
 
 // A model file (load_model) or an exported TorchScript module (forward(pos, vel, box, box_normals, gravity)
-// with attributes dim, dt, radius) wrapped as a StepModel. Throws std::runtime_error naming the file when it is
-// missing or neither.
-NamedModel load_any_model(const std::string& path);
+// with attributes dim, dt, radius) wrapped as a StepModel, its parameters on `device`. Throws
+// std::runtime_error naming the file when it is missing or neither.
+NamedModel load_any_model(const std::string& path, c10::Device device = c10::kCPU);
 
 // Plain advection with gravity, x* = x + dt (v + dt g), v* = (x* - x) / dt: the no-network baseline as a
 // StepModel without parameters; radius() only serves the density metric and the noise protocol.
@@ -54,6 +54,7 @@ struct RolloutOptions {
   double subsample = 1;
   uint64_t seed = 0;                  // noise and subsample draws, per trajectory (the same for every model)
   bool progress = false;              // a frames progress line on stderr (drawn only on a terminal)
+  c10::Device device = c10::kCPU;     // where the model steps (its parameters' device); outputs come back
 };
 
 // How `model` reads a data set: in its dimension (2: DMCF files, stored 3D with z = 0, as 2D), its time step and

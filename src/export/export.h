@@ -1,4 +1,4 @@
-// TorchScript export of a DMCF model (issue 6, "Export"): one self-contained module whose
+// TorchScript export of a DMCF model: one self-contained module whose
 // forward(pos, vel, box, box_normals, gravity) -> (pos_next, vel_next) is the native step
 // (DmcfImpl::forward) written in TorchScript over the dmcf operators, neighbour search included, so that
 // it runs with nothing but LibTorch and libdmcf_ops.so.

@@ -41,10 +41,10 @@ void save_model(const std::string& path, const config::Config& config, StepModel
   });
 }
 
-LoadedModel load_model(const std::string& path) {
+LoadedModel load_model(const std::string& path, c10::Device device) {
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(path);
+    archive.load_from(path, c10::Device(c10::kCPU));
   } catch (const c10::Error& e) {
     throw std::runtime_error(path + ": not a dmcf model file (" + error_line(e) + ")");
   }
@@ -60,6 +60,7 @@ LoadedModel load_model(const std::string& path) {
     throw std::runtime_error(path + ": the parameters do not match its config (" +
                              error_line(e) + ")");
   }
+  m.model->to(device);
   return m;
 }
 

@@ -21,7 +21,8 @@ ModelPtr build_model(const config::Config& config);
 // Writes with output::write_file: complete or not at all, replacing `path`.
 void save_model(const std::string& path, const config::Config& config, StepModel& model);
 
+// The model with its parameters on `device` (files are device-independent: read onto the CPU, then moved).
 // Errors name the file (not a model file, or a config/parameter mismatch).
-LoadedModel load_model(const std::string& path);
+LoadedModel load_model(const std::string& path, c10::Device device = c10::kCPU);
 
 }  // namespace dmcf

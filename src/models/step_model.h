@@ -19,6 +19,13 @@ struct SceneState {
   at::Tensor boundary_normals;  // [Nb, dim] unit normals into the fluid
 };
 
+// The state with every defined tensor on `device`.
+inline SceneState on_device(SceneState s, c10::Device device) {
+  for (at::Tensor* t : {&s.positions, &s.velocities, &s.previous, &s.gravity, &s.boundary, &s.boundary_normals})
+    if (t->defined()) *t = t->to(device);
+  return s;
+}
+
 struct StepResult {
   at::Tensor positions;        // [N, dim] x_{t+1}
   at::Tensor velocities;       // [N, dim] (x_{t+1} - x_t) / dt
@@ -39,5 +46,11 @@ class StepModel : public torch::nn::Module {
 };
 
 using ModelPtr = std::shared_ptr<StepModel>;
+
+// The device of a model's parameters (the CPU for a model without any).
+inline c10::Device device_of(const StepModel& model) {
+  const auto p = model.parameters();
+  return p.empty() ? c10::Device(c10::kCPU) : p[0].device();
+}
 
 }  // namespace dmcf

@@ -1,6 +1,7 @@
 #include "modules/neighbors.h"
 
 #include <ATen/ATen.h>
+#include <ATen/core/grad_mode.h>
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
 
@@ -24,7 +25,7 @@ Window parse_window(const std::string& name) {
 namespace {
 
 // The windows of cconv.md 2 on q = squared distance / radius^2, in the order of operations of their ATen form
-// below (so both give the same values).
+// below (so both give the same values, but for LibTorch 2.x's vectorised sqrt, which is at times 1 ulp off).
 template <typename T>
 T window_of(Window window, T q) {
   if (window == Window::Poly6) {

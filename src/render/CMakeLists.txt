@@ -2,7 +2,6 @@
 # encode. No torch.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 find_package(GIF 5 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 
@@ -12,7 +11,6 @@ add_library(dmcf_render STATIC
   colours.cpp
   gif_writer.cpp
   metric_plots.cpp
-  mp4_writer.cpp
   render_rollout.cpp
   rollout_file.cpp
 )
@@ -21,4 +19,10 @@ target_include_directories(dmcf_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # Cairo is public: the tests read rendered PNGs back with it.
 target_link_libraries(dmcf_render
   PUBLIC PkgConfig::CAIRO
-  PRIVATE dmcf_data dmcf_output dmcf_warnings GIF::GIF PkgConfig::LIBAV ${HDF5_C_LIBRARIES})
+  PRIVATE dmcf_data dmcf_output dmcf_warnings GIF::GIF ${HDF5_C_LIBRARIES})
+if(DMCF_WITH_VIDEO)
+  pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+  target_sources(dmcf_render PRIVATE mp4_writer.cpp)
+  target_compile_definitions(dmcf_render PRIVATE DMCF_WITH_VIDEO=1)
+  target_link_libraries(dmcf_render PRIVATE PkgConfig::LIBAV)
+endif()

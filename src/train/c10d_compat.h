@@ -14,7 +14,12 @@
 #endif
 
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#if DMCF_HAVE_NCCL
+// CUDA LibTorch builds only (2.x here): ProcessGroupNCCL derives from c10d::Backend, as Gloo does in 2.x.
+#include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
+#endif
 
 #include <chrono>
 #include <string>
@@ -52,8 +57,22 @@ inline c10::intrusive_ptr<GlooGroup> make_gloo_group(const c10::intrusive_ptr<c1
   return c10::make_intrusive<GlooGroup>(store, rank, size, options);
 }
 
+#if DMCF_HAVE_NCCL
+using NcclGroup = c10d::ProcessGroupNCCL;
+
+// One GPU per rank: the communicator is made for the tensors' device on the first collective. The timeout
+// applies to every collective only under blocking waits (TORCH_NCCL_BLOCKING_WAIT=1, which the caller sets).
+inline c10::intrusive_ptr<NcclGroup> make_nccl_group(const c10::intrusive_ptr<c10d::Store>& store, int rank, int size,
+                                                     std::chrono::milliseconds timeout) {
+  auto options = NcclGroup::Options::create();
+  options->timeout = timeout;
+  return c10::make_intrusive<NcclGroup>(store, rank, size, options);
+}
+#endif
+
 // Runs a summing all-reduce over `tensors` and waits; failures (a closed peer, the timeout) throw.
-inline void allreduce_sum(GlooGroup& group, std::vector<at::Tensor>& tensors) {
+template <typename Group>
+inline void allreduce_sum(Group& group, std::vector<at::Tensor>& tensors) {
   c10d::AllreduceOptions o;
   o.reduceOp = c10d::ReduceOp::SUM;
   group.allreduce(tensors, o)->wait();

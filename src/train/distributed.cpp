@@ -38,6 +38,9 @@ DistEnv dist_env_from_environment() {
   e.rank = env_int("RANK", 0, 0, e.world_size - 1, of_world);
   e.local_rank = env_int("LOCAL_RANK", e.rank, 0, e.world_size - 1, of_world);
   e.timeout = std::chrono::seconds(env_int("DMCF_DIST_TIMEOUT", 60, 1, 1 << 24, " seconds"));
+  const char* agent = std::getenv("TORCHELASTIC_USE_AGENT_STORE");
+  e.agent_store = agent && std::string(agent) == "True";
+  e.restart_count = env_int("TORCHELASTIC_RESTART_COUNT", 0, 0, 1 << 20);
   if (e.world_size > 1) {
     const char* addr = std::getenv("MASTER_ADDR");
     if (!addr || !*addr)
@@ -54,8 +57,18 @@ DistEnv dist_env_from_environment() {
 #if DMCF_HAVE_C10D
 
 struct ProcessGroup::Impl {
-  c10::intrusive_ptr<c10d::TCPStore> store;
-  c10::intrusive_ptr<compat::GlooGroup> group;
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<compat::GlooGroup> gloo;
+#if DMCF_HAVE_NCCL
+  c10::intrusive_ptr<compat::NcclGroup> nccl;
+#endif
+  // A summing all-reduce with the group's backend, waited for.
+  void allreduce_sum(std::vector<at::Tensor>& tensors) {
+#if DMCF_HAVE_NCCL
+    if (nccl) return compat::allreduce_sum(*nccl, tensors);
+#endif
+    compat::allreduce_sum(*gloo, tensors);
+  }
 };
 
 namespace {
@@ -74,7 +87,16 @@ void collective(const DistEnv& env, const char* what, F&& f) {
 
 }  // namespace
 
-ProcessGroup::ProcessGroup(const DistEnv& env) : env_(env), impl_(std::make_unique<Impl>()) {
+ProcessGroup::ProcessGroup(const DistEnv& env, c10::Device device)
+    : env_(env), device_(device), impl_(std::make_unique<Impl>()) {
+#if !DMCF_HAVE_NCCL
+  if (device.is_cuda())
+    throw std::runtime_error("WORLD_SIZE=" + std::to_string(env.world_size) + " on " + device.str() +
+                             ": this dmcf was built without c10d's NCCL backend (a CUDA LibTorch and nccl.h)");
+#else
+  // Collectives then wait on the CPU, so that a dead or silent rank gives an error after the timeout.
+  if (device.is_cuda()) setenv("TORCH_NCCL_BLOCKING_WAIT", "1", 0);
+#endif
   // Gloo writes with writev, which raises SIGPIPE on a connection a dead rank reset: without this the signal
   // kills the process before Gloo can report the broken pipe (Python, torch.distributed's usual host, ignores it).
   std::signal(SIGPIPE, SIG_IGN);
@@ -83,18 +105,28 @@ ProcessGroup::ProcessGroup(const DistEnv& env) : env_(env), impl_(std::make_uniq
   const char* ifname = std::getenv("GLOO_SOCKET_IFNAME");
   collective(env, ("joining the process group at " + env.master_addr + ":" + std::to_string(env.master_port)).c_str(),
              [&] {
-               impl_->store = compat::make_tcp_store(env.master_addr, env.master_port, env.rank == 0, env.world_size,
-                                                     timeout);
-               const auto device = compat::make_gloo_device(ifname ? ifname : "", loopback ? "127.0.0.1" : "");
-               impl_->group = compat::make_gloo_group(impl_->store, env.rank, env.world_size, timeout, device);
+               impl_->store = compat::make_tcp_store(env.master_addr, env.master_port,
+                                                     env.rank == 0 && !env.agent_store, env.world_size, timeout);
+               if (env.agent_store)
+                 impl_->store = c10::make_intrusive<c10d::PrefixStore>(
+                     "/worker/attempt_" + std::to_string(env.restart_count), impl_->store);
+#if DMCF_HAVE_NCCL
+               if (device.is_cuda()) {
+                 impl_->nccl = compat::make_nccl_group(impl_->store, env.rank, env.world_size, timeout);
+                 return;
+               }
+#endif
+               const auto gloo_device = compat::make_gloo_device(ifname ? ifname : "", loopback ? "127.0.0.1" : "");
+               impl_->gloo = compat::make_gloo_group(impl_->store, env.rank, env.world_size, timeout, gloo_device);
              });
 }
 
 ProcessGroup::~ProcessGroup() = default;
 
 void ProcessGroup::sum(std::vector<double>& values) {
-  std::vector<at::Tensor> t{at::tensor(values, at::kDouble)};
-  collective(env_, "summing the loss across ranks", [&] { compat::allreduce_sum(*impl_->group, t); });
+  std::vector<at::Tensor> t{at::tensor(values, at::kDouble).to(device_)};
+  collective(env_, "summing the loss across ranks", [&] { impl_->allreduce_sum(t); });
+  t[0] = t[0].cpu();
   const double* p = t[0].data_ptr<double>();
   values.assign(p, p + values.size());
 }
@@ -103,8 +135,9 @@ void ProcessGroup::sum_gradients(const std::vector<at::Tensor>& parameters, int6
   // Which gradients exist anywhere: a parameter no rank reached keeps an undefined gradient.
   std::vector<float> has(parameters.size());
   for (std::size_t k = 0; k < parameters.size(); ++k) has[k] = parameters[k].grad().defined() ? 1.f : 0.f;
-  std::vector<at::Tensor> defined{at::tensor(has, at::kFloat)};
-  collective(env_, "all-reducing gradients", [&] { compat::allreduce_sum(*impl_->group, defined); });
+  std::vector<at::Tensor> defined{at::tensor(has, at::kFloat).to(device_)};
+  collective(env_, "all-reducing gradients", [&] { impl_->allreduce_sum(defined); });
+  defined[0] = defined[0].cpu();
   const float* anywhere = defined[0].data_ptr<float>();
 
   // Buckets of consecutive parameters of one dtype, flattened into one tensor each.
@@ -127,7 +160,7 @@ void ProcessGroup::sum_gradients(const std::vector<at::Tensor>& parameters, int6
         flat_parts.push_back(p.grad().defined() ? p.grad().reshape({-1}) : at::zeros({p.numel()}, p.options()));
       }
       std::vector<at::Tensor> flat{at::cat(flat_parts)};
-      collective(env_, "all-reducing gradients", [&] { compat::allreduce_sum(*impl_->group, flat); });
+      collective(env_, "all-reducing gradients", [&] { impl_->allreduce_sum(flat); });
       int64_t offset = 0;
       for (std::size_t k : bucket) {
         at::Tensor p = parameters[k];
@@ -171,7 +204,7 @@ std::string ProcessGroup::receive(const std::string& key) {
 
 struct ProcessGroup::Impl {};
 
-ProcessGroup::ProcessGroup(const DistEnv& env) : env_(env) {
+ProcessGroup::ProcessGroup(const DistEnv& env, c10::Device device) : env_(env), device_(device) {
   throw std::runtime_error("WORLD_SIZE=" + std::to_string(env.world_size) +
                            ": this dmcf was built without c10d's Gloo backend (install libgloo-dev and reconfigure)");
 }

@@ -1,4 +1,5 @@
-// Data-parallel training over LibTorch's c10d (ProcessGroupGloo over a TCPStore): the process group of
+// Data-parallel training over LibTorch's c10d (ProcessGroupGloo, or ProcessGroupNCCL for CUDA devices, over a
+// TCPStore): the process group of
 // `dmcf train` when WORLD_SIZE > 1, with torchrun's environment (RANK, LOCAL_RANK, WORLD_SIZE, MASTER_ADDR,
 // MASTER_PORT). Rank 0 hosts the store. Every collective fails with a clear error after the timeout
 // (DMCF_DIST_TIMEOUT seconds, default 60) when a rank died or hangs, instead of waiting forever.
@@ -21,16 +22,22 @@ struct DistEnv {
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
   std::chrono::seconds timeout{60};
+  // torchrun's agent hosts the store (TORCHELASTIC_USE_AGENT_STORE=True): every rank joins it as a client,
+  // under the prefix of the restart (TORCHELASTIC_RESTART_COUNT), as torch.distributed does.
+  bool agent_store = false;
+  int restart_count = 0;
 };
 
-// Reads the torchrun variables and DMCF_DIST_TIMEOUT; unset WORLD_SIZE means one process. Throws naming the
+// Reads the torchrun variables (those of its agent's store too) and DMCF_DIST_TIMEOUT; unset WORLD_SIZE means
+// one process. Throws naming the
 // variable, what was expected and what was found.
 DistEnv dist_env_from_environment();
 
 class ProcessGroup {
  public:
-  // Joins the group: rank 0 starts the TCPStore server and waits for the others, then Gloo connects all ranks.
-  explicit ProcessGroup(const DistEnv& env);
+  // Joins the group: rank 0 starts the TCPStore server and waits for the others, then Gloo (a CPU `device`) or
+  // NCCL (a CUDA one: this rank's GPU) connects all ranks. Collectives take tensors on `device`.
+  ProcessGroup(const DistEnv& env, c10::Device device);
   ~ProcessGroup();
   ProcessGroup(const ProcessGroup&) = delete;
   ProcessGroup& operator=(const ProcessGroup&) = delete;
@@ -53,6 +60,7 @@ class ProcessGroup {
  private:
   struct Impl;
   DistEnv env_;
+  c10::Device device_;
   std::unique_ptr<Impl> impl_;
 };
 

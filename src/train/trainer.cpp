@@ -1,6 +1,8 @@
 #include "train/trainer.h"
 
 #include <ATen/ATen.h>
+#include <ATen/core/grad_mode.h>
+#include <c10/core/DeviceGuard.h>
 #include <torch/optim/adam.h>
 #include <torch/serialize.h>
 
@@ -129,7 +131,7 @@ int64_t load_state(torch::serialize::InputArchive& archive, const std::string& w
 int64_t load_checkpoint(const fs::path& path, int world_size, StepModel& model, torch::optim::Adam& optimizer) {
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(path.string());
+    archive.load_from(path.string(), device_of(model));
   } catch (const c10::Error& e) {
     throw unusable(path.string(), e);
   }
@@ -151,6 +153,7 @@ std::vector<double> validate(StepModel& model, const std::vector<scene::Scene>& 
                              const config::TrainConfig& c, int rank, int world) {
   at::NoGradGuard no_grad;
   const int h = model.input_frames();
+  const c10::Device device = device_of(model);
   double sum = 0;
   int64_t count = 0;
   for (std::size_t k = std::size_t(rank); k < scenes.size() && int64_t(k) < c.validation_trajectories;
@@ -158,10 +161,10 @@ std::vector<double> validate(StepModel& model, const std::vector<scene::Scene>& 
     const auto& s = scenes[k];
     const int64_t t0 = std::max<int64_t>(s.first_frame, h - 1);
     const int64_t steps = std::min(c.validation_steps, s.frames() - 1 - t0);
-    SceneState st = s.state(t0, h);
+    SceneState st = on_device(s.state(t0, h), device);
     for (int64_t n = 0; n < steps; ++n) {
       st = scene::advance(st, model.step(st));
-      sum += (st.positions - s.positions[t0 + n + 1]).norm(2, {1}).mean().item<double>();
+      sum += (st.positions - s.positions[t0 + n + 1].to(device)).norm(2, {1}).mean().item<double>();
       ++count;
     }
   }
@@ -285,8 +288,12 @@ void add_noise(SceneState& state, const InputNoise& noise) {
 WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
                        const InputNoise& noise, const config::TrainConfig& c, const at::Tensor& rotation) {
   const scene::Scene& s = *sample.scene;
+  const c10::Device device = device_of(model);
   SceneState st = rotated(s.state(sample.start, model.input_frames()), rotation);
   add_noise(st, noise);
+  st = on_device(st, device);
+  // Ground-truth frame t, turned as the sample, on the model's device.
+  const auto truth = [&](int64_t t) { return rotate(s.positions[t], rotation).to(device); };
   int64_t t = sample.start;
   WindowLoss out;
   {
@@ -294,14 +301,14 @@ WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector
     out.pre_steps = pre_rollout(sample.pre_steps, c.max_density_error, [&] {
       st = scene::advance(st, model.step(st));
       ++t;
-      const double truth = max_density(rotate(s.positions[t], rotation), st.boundary, model.radius());
-      return std::abs(1 - max_density(st.positions, st.boundary, model.radius()) / truth);
+      const double rho_gt = max_density(truth(t), st.boundary, model.radius());
+      return std::abs(1 - max_density(st.positions, st.boundary, model.radius()) / rho_gt);
     });
   }
   for (int64_t n = 0; n < sample.window; ++n) {
     const StepResult r = model.step(st);
     const at::Tensor l =
-        weights[std::size_t(n)] * position_loss(r.positions, rotate(s.positions[t + n + 1], rotation), r.fluid_neighbors, c);
+        weights[std::size_t(n)] * position_loss(r.positions, truth(t + n + 1), r.fluid_neighbors, c);
     out.loss = out.loss.defined() ? out.loss + l : l;
     st = scene::advance(st, r);
   }
@@ -338,15 +345,17 @@ int train(const config::Config& given, const RunOptions& run) {
   const config::TrainConfig& c = config.train;
   const fs::path out = run.out;
   const int world = run.dist.world_size;
+  const c10::DeviceGuard on_device(run.device);  // the current device for what LibTorch allocates without one
   if (world > 1 && c.batch_size < world)
     throw std::runtime_error(config.file + ": train.batch_size (" + std::to_string(c.batch_size) +
                              ") is smaller than WORLD_SIZE (" + std::to_string(world) +
                              "): every process computes samples of each batch");
-  const std::unique_ptr<ProcessGroup> dist = world > 1 ? std::make_unique<ProcessGroup>(run.dist) : nullptr;
+  const std::unique_ptr<ProcessGroup> dist = world > 1 ? std::make_unique<ProcessGroup>(run.dist, run.device) : nullptr;
   const int rank = dist ? dist->rank() : 0;
   const bool lead = rank == 0;  // the only rank that writes into the run directory and logs
   torch::manual_seed(static_cast<uint64_t>(c.seed));
   const ModelPtr model = build_model(config);
+  model->to(run.device);
   const scene::SceneOptions scene_options{config.data.gravity, model->dim()};
   const std::vector<scene::Scene> scenes =
       scene::load_split(ds, config.data.train_split, scene_options, config.data.train_fraction);
@@ -406,7 +415,7 @@ int train(const config::Config& given, const RunOptions& run) {
   } else {
     const std::string bytes = dist->receive("start");
     torch::serialize::InputArchive archive;
-    archive.load_from(bytes.data(), bytes.size());
+    archive.load_from(bytes.data(), bytes.size(), run.device);
     start = load_state(archive, "rank 0's start state", world, *model, optimizer);
   }
 

@@ -79,7 +79,7 @@ void add_noise(SceneState& state, const InputNoise& noise);
 
 // Pre-rolls (without gradient) and rolls out the window with gradient from `start` + the pre-rollout;
 // `noise` (or undefined tensors) is added to the input state; `rotation` [dim, dim] (or undefined) turns the
-// whole sample (augmentation).
+// whole sample (augmentation). The sample's tensors go to the model's device (device_of).
 WindowLoss window_loss(StepModel& model, const Sample& sample, const std::vector<double>& weights,
                        const InputNoise& noise, const config::TrainConfig& c, const at::Tensor& rotation = {});
 
@@ -88,9 +88,11 @@ struct RunOptions {
   bool resume = false;
   bool progress = false;    // draw a progress bar on stderr (rank 0 only)
   DistEnv dist;             // world size 1: one process, no process group
+  c10::Device device = c10::kCPU;  // of the model, the optimizer's state and every sample; CUDA ranks use NCCL
 };
 
-// Trains as the config says into `run.out`. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
+// Trains as the config says into `run.out`; checkpoints and the model file are read onto run.device whatever
+// device wrote them. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
 // gradient (the last good checkpoint is kept); 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
 // With run.dist.world_size W > 1 every rank draws the same global batch and computes samples rank, rank + W, ...;
 // the gradients are summed across ranks (each sample's loss is already divided by the global batch size), so

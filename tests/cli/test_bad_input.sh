@@ -46,6 +46,34 @@ bad "bad.yaml" bench --config bad.yaml
 "$dmcf" init --config "$cfg" --out m2d.pt >/dev/null
 bad "2D model" rollout --model m2d.pt --data "$canyon" --out out
 
+# --device: another form is a usage error (exit 2); a GPU this build cannot use exits 2 with one line naming
+# the device asked for and what LibTorch sees, before anything is read or written.
+status=0
+"$dmcf" bench --config "$cfg" --device gpu >/dev/null 2>err.txt || status=$?
+[ "$status" = 2 ] && grep -q "^dmcf bench: --device: expected auto, cpu, cuda or cuda:N, got 'gpu'" err.txt ||
+  fail "bench --device gpu: exit $status: $(cat err.txt)"
+devices=$("$dmcf" version | sed -n 's/^devices: //p')
+[ -n "$devices" ] || fail "dmcf version names no devices"
+case $devices in
+  *"sees no CUDA device" | *"built without CUDA" | *"without its CUDA kernels"*)
+    for args in "bench --config $cfg" "train --config $cfg --data $canyon --out out" \
+                "rollout --model text.pt --data $canyon --out out" "evaluate --model text.pt --data $canyon --out out"; do
+      for device in cuda cuda:1; do
+        status=0
+        # shellcheck disable=SC2086
+        "$dmcf" $args --device $device >stdout.txt 2>err.txt || status=$?
+        cmd=${args%% *}
+        [ "$status" = 2 ] || fail "dmcf $args --device $device: exit $status: $(cat err.txt)"
+        [ "$(wc -l <err.txt)" = 1 ] || fail "dmcf $args --device $device: $(wc -l <err.txt) lines: $(cat err.txt)"
+        grep -qxF "dmcf $cmd: error: --device $device: $devices" err.txt ||
+          fail "dmcf $args --device $device: $(cat err.txt)"
+        if compgen -G "out*" >/dev/null; then fail "dmcf $args --device $device: left output"; fi
+      done
+    done
+    echo "--device cuda without a GPU ($devices): ok"
+    ;;
+esac
+
 # Missing parent directories of an output are made.
 "$dmcf" init --config "$cfg" --out a/b/m.pt >/dev/null || fail "init into a new directory"
 [ -f a/b/m.pt ] || fail "init did not write a/b/m.pt"

@@ -1,11 +1,15 @@
-// A DMCF step (the WBC-SPH model, random weights) on the GPU against the same step on the CPU. Without a CUDA
-// device the case warns and returns.
+// A DMCF step (the WBC-SPH model, random weights) on the GPU against the same step on the CPU, and model files
+// moved between the two. Without a CUDA device the cases warn and return.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <cstdio>
+
+#include "config/config.h"
 #include "cuda/cuda_test_util.h"
 #include "models/dmcf.h"
+#include "models/model_file.h"
 #include "ops/test_helpers.h"
 
 using dmcf::test::gpu;
@@ -33,4 +37,26 @@ TEST_CASE("cuda DMCF: a model step on the GPU agrees with the CPU to 1e-4", "[cu
   DMCF_CHECK_CLOSE(got.positions.cpu(), want.positions, 1e-4);
   DMCF_CHECK_CLOSE(got.velocities.cpu(), want.velocities, 1e-4);
   CHECK(at::equal(got.fluid_neighbors.cpu(), want.fluid_neighbors));
+}
+
+TEST_CASE("cuda model files are device-independent: written from the GPU, read on the CPU, and back", "[cuda]") {
+  DMCF_REQUIRE_CUDA();
+  torch::manual_seed(3);
+  const dmcf::config::Config c = dmcf::config::load_config(DMCF_SOURCE_DIR "/configs/demo.yaml");
+  const dmcf::ModelPtr model = dmcf::build_model(c);
+  model->to(at::kCUDA);
+  const std::string from_gpu = "test_cuda_model_gpu.pt", from_cpu = "test_cuda_model_cpu.pt";
+  dmcf::save_model(from_gpu, c, *model);
+  const dmcf::LoadedModel on_cpu = dmcf::load_model(from_gpu, at::kCPU);
+  dmcf::save_model(from_cpu, c, *on_cpu.model);
+  const dmcf::LoadedModel on_gpu = dmcf::load_model(from_cpu, at::kCUDA);
+  for (const auto& p : model->named_parameters()) {
+    const at::Tensor cpu = on_cpu.model->named_parameters()[p.key()], back = on_gpu.model->named_parameters()[p.key()];
+    CHECK(cpu.is_cpu());
+    CHECK(back.is_cuda());
+    CHECK(at::equal(cpu, p.value().cpu()));
+    CHECK(at::equal(back.cpu(), cpu));
+  }
+  std::remove(from_gpu.c_str());
+  std::remove(from_cpu.c_str());
 }

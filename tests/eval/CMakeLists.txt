@@ -1,4 +1,4 @@
-# dmcf rollout / dmcf evaluate (issue 6): in-process rollouts and metrics, and the commands end to end.
+# dmcf rollout / dmcf evaluate: in-process rollouts and metrics, and the commands end to end.
 find_package(HDF5 REQUIRED COMPONENTS C)
 dmcf_add_test(test_eval LABEL eval SOURCES test_eval.cpp
   LIBS dmcf_eval dmcf_export dmcf_render dmcf_core dmcf_config dmcf_data ${HDF5_C_LIBRARIES})

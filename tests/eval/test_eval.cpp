@@ -1,4 +1,4 @@
-// dmcf rollout / dmcf evaluate (issue 6): momentum conservation of a random DMCF model against a random CConv
+// dmcf rollout / dmcf evaluate: momentum conservation of a random DMCF model against a random CConv
 // model on free drops, the rollout.h5 layout, --steps/--trajectories/--gravity, TorchScript rollouts against
 // native ones, the robustness protocols, evaluate's outputs, metrics of hand-made rollouts, and bad inputs.
 #include <ATen/ATen.h>

@@ -1,4 +1,4 @@
-# dmcf export (issue 6): exported TorchScript steps against the native step, in-process, from a program
+# dmcf export: exported TorchScript steps against the native step, in-process, from a program
 # that links only LibTorch and the operators, and from Python.
 
 # The minimal user of an exported file: LibTorch and libdmcf_ops.so only (dmcf_ops carries --no-as-needed).
@@ -16,9 +16,9 @@ target_compile_definitions(test_export PRIVATE
   LOAD_TORCHSCRIPT="$<TARGET_FILE:load_torchscript>")
 add_dependencies(test_export dmcf load_torchscript)
 
-# /usr/bin/python3 is Debian's interpreter with python3-torch (the python3 on PATH may lack torch).
+# DMCF_PYTHON: the interpreter whose torch is the LibTorch built against (cmake/DmcfDependencies.cmake).
 add_test(NAME python_export
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_export.py $<TARGET_FILE:dmcf_ops> $<TARGET_FILE:export_case>)
+  COMMAND ${DMCF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export.py $<TARGET_FILE:dmcf_ops> $<TARGET_FILE:export_case>)
 set_tests_properties(python_export PROPERTIES LABELS "eval;python" ENVIRONMENT "OMP_NUM_THREADS=2")
 
 # ms per step, exported against native (not a test): bench_export [--threads N] [--steps S]

@@ -1,4 +1,4 @@
-// dmcf export (issue 6): the TorchScript step against the native step, loaded in this process and by a
+// dmcf export: the TorchScript step against the native step, loaded in this process and by a
 // program that links only LibTorch and libdmcf_ops.so; the comparison's sensitivity; the error cases.
 #include <sys/wait.h>
 #include <torch/script.h>

@@ -183,7 +183,9 @@ TEST_CASE("transposed: the lists of the swapped search, importances included", "
   CHECK(at::equal(got.importance, want.importance));
 }
 
-TEST_CASE("window_importance: the CPU loop gives the ATen expression's values exactly", "[ops]") {
+// Exactly with LibTorch 1.13; LibTorch 2.x's vectorised CPU sqrt is off the correctly rounded one by 1 ulp at
+// times (13,000 of 70,000 float32 inputs), which the peak window doubles.
+TEST_CASE("window_importance: the CPU loop gives the ATen expression's values, to the rounding of sqrt", "[ops]") {
   at::manual_seed(12);
   for (const auto dtype : {at::kFloat, at::kDouble})
     for (const auto window : {dmcf::Window::Poly6, dmcf::Window::Peak}) {
@@ -198,7 +200,8 @@ TEST_CASE("window_importance: the CPU loop gives the ATen expression's values ex
       const at::Tensor got = dmcf::window_importance(d2, radius, window);
       const at::Tensor want = dmcf::window_importance(strided, radius, window);
       CHECK(got.is_contiguous());
-      CHECK(at::equal(got, want));
+      const double ulp = dtype == at::kFloat ? 1.1920929e-07 : 2.220446049250313e-16;  // of 1; windows are <= 1
+      CHECK((got - want).abs().max().item<double>() <= 2 * ulp);
     }
 }
 

@@ -16,8 +16,8 @@ dmcf_add_test(test_ops LABEL ops
 target_include_directories(test_ops PRIVATE ${PROJECT_SOURCE_DIR}/kernels)
 target_link_libraries(test_ops PRIVATE Eigen3::Eigen)
 
-# Python interop: the schemas, argument names and defaults as torch.ops.dmcf.* sees them. /usr/bin/python3 is
-# Debian's interpreter with python3-torch (the python3 on PATH may be a different one without torch).
+# Python interop: the schemas, argument names and defaults as torch.ops.dmcf.* sees them, from DMCF_PYTHON (the
+# interpreter whose torch is the LibTorch built against).
 add_test(NAME python_ops
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_ops.py $<TARGET_FILE:dmcf_ops>)
+  COMMAND ${DMCF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_python_ops.py $<TARGET_FILE:dmcf_ops>)
 set_tests_properties(python_ops PROPERTIES LABELS "ops;python" ENVIRONMENT "OMP_NUM_THREADS=2")

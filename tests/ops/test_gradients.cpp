@@ -2,6 +2,7 @@
 // and against ordinary autograd through the naive reference (float32); second derivatives (the gradients of
 // a loss of the gradients) against finite differences.
 #include <ATen/ATen.h>
+#include <ATen/core/grad_mode.h>
 #include <catch2/catch.hpp>
 #include <torch/autograd.h>
 

@@ -128,7 +128,20 @@ const std::string kLong = "  iterations: 100000\n  batch_size: 2\n  window: [1]\
 
 }  // namespace
 
+// The commands that start 2 local ranks of `dmcf train ...` on a free port: scripts/launch.sh, and torchrun
+// (--no-python, its agent hosting the store) where the build found one beside its Python's torch.
+std::vector<std::string> launchers() {
+  std::vector<std::string> out{DMCF_SOURCE_DIR "/scripts/launch.sh --nproc 2 --master-port PORT --"};
+#ifdef DMCF_TORCHRUN
+  out.push_back(DMCF_TORCHRUN " --no_python --nproc_per_node 2 --master_port PORT");  // 1.13 has only these spellings
+#endif
+  return out;
+}
+
 TEST_CASE("dmcf train on 2 processes equals 1 process with the same global batch, and only rank 0 writes", "[train]") {
+  std::string launcher = GENERATE(from_range(launchers()));
+  launcher.replace(launcher.find("PORT"), 4, std::to_string(free_port()));
+  INFO("launcher: " << launcher);
   // Noise, a pre-rollout and validation on: every random draw must match, and the validation is sharded.
   const fs::path cfg = write_config("equal.yaml",
                                     "  iterations: 3\n  batch_size: 4\n  lr: 3e-3\n  lr_boundaries: []\n"
@@ -143,9 +156,7 @@ TEST_CASE("dmcf train on 2 processes equals 1 process with the same global batch
   const auto single = run_command(train + " --out " + one.string());
   INFO(single.second);
   REQUIRE(single.first == 0);
-  const auto launched = run_command("DMCF_DIST_TIMEOUT=20 " DMCF_SOURCE_DIR "/scripts/launch.sh --nproc 2 "
-                                    "--master-port " + std::to_string(free_port()) + " -- " + train + " --out " +
-                                    two.string());
+  const auto launched = run_command("DMCF_DIST_TIMEOUT=20 " + launcher + " " + train + " --out " + two.string());
   INFO(launched.second);
   REQUIRE(launched.first == 0);
 

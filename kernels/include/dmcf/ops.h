@@ -84,4 +84,7 @@ at::Tensor query_points(const at::Tensor& positions, const std::vector<double>& 
 void set_matmul_precision(const std::string& precision);
 std::string matmul_precision();
 
+// Whether this library was built with the CUDA kernels (DMCF_WITH_CUDA): CUDA tensors need them.
+bool cuda_kernels_registered();
+
 }  // namespace dmcf::ops

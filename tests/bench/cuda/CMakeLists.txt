@@ -1,4 +1,4 @@
-# The GPU figures of issue 8: bench_cuda (DMCF forward per frame, a training iteration) and bench_cuda_ops (the
+# The GPU figures: bench_cuda (DMCF forward per frame, a training iteration) and bench_cuda_ops (the
 # operators beside the cuBLAS GEMM; it needs only the operator library, tests/cuda/standalone builds it alone).
 add_executable(bench_cuda bench_cuda.cpp)
 target_link_libraries(bench_cuda PRIVATE dmcf_train dmcf_scene dmcf_core dmcf_config dmcf_warnings)

@@ -1,4 +1,4 @@
-// GPU figures of issue 8 for the model, on the current CUDA device, float32, median of repeated runs after
+// GPU figures for the model, on the current CUDA device, float32, median of repeated runs after
 // warm-up, each run ended by a device synchronisation (the operators: bench_cuda_ops):
 //  - ms per DMCF forward step (random weights, no gradient) on scene::tank at the WaterRamps size (2304 fluid
 //    particles, configs/water_ramps.yaml) and the WBC-SPH size (15000, configs/wbc_sph.yaml), as bench_model;
@@ -24,21 +24,7 @@
 
 namespace {
 
-using dmcf::bench::cuda;
 using dmcf::bench::gpu_ms;
-
-dmcf::SceneState on_gpu(dmcf::SceneState s) {
-  for (at::Tensor* t : {&s.positions, &s.velocities, &s.previous, &s.gravity, &s.boundary, &s.boundary_normals})
-    *t = cuda(*t);
-  return s;
-}
-
-dmcf::scene::Scene on_gpu(dmcf::scene::Scene s) {
-  for (at::Tensor* t : {&s.positions, &s.velocities, &s.boundary, &s.boundary_normals, &s.gravity, &s.fluid_index,
-                        &s.particle_type, &s.all_positions})
-    *t = cuda(*t);
-  return s;
-}
 
 dmcf::config::Config config_of(const char* name) {
   return dmcf::config::load_config(std::string(DMCF_SOURCE_DIR) + "/configs/" + name);
@@ -48,7 +34,7 @@ void bench_forward(const char* config, int64_t n, int steps) {
   const dmcf::ModelPtr model = dmcf::build_model(config_of(config));
   model->to(at::kCUDA);
   torch::NoGradGuard no_grad;
-  const dmcf::SceneState s = on_gpu(dmcf::scene::tank(n, model->radius() / 2, 1, model->dt()).state(0, 1));
+  const dmcf::SceneState s = dmcf::on_device(dmcf::scene::tank(n, model->radius() / 2, 1, model->dt()).state(0, 1), at::kCUDA);
   const double ms = gpu_ms([&] { model->step(s); }, steps);
   std::printf("| DMCF forward, %s | %lld + %lld | %.3f ms/frame |\n", config, static_cast<long long>(n),
               static_cast<long long>(s.boundary.size(0)), ms);
@@ -59,7 +45,8 @@ void bench_training(const char* config, int64_t n, int iterations) {
   const auto c = config_of(config);
   const dmcf::ModelPtr model = dmcf::build_model(c);
   model->to(at::kCUDA);
-  const dmcf::scene::Scene s = on_gpu(dmcf::scene::tank(n, model->radius() / 2, 6, model->dt()));
+  // The scene stays on the CPU: window_loss moves each sample to the model's device, as `dmcf train` does.
+  const dmcf::scene::Scene s = dmcf::scene::tank(n, model->radius() / 2, 6, model->dt());
   torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-3).eps(1e-6));
   const dmcf::train::Sample sample{&s, 0, 0, 5};
   const std::vector<double> weights(5, 1.0);

@@ -1,8 +1,8 @@
-// GPU figures of issue 8 for the operators, on the current CUDA device, float32, median of repeated runs after
+// GPU figures for the operators, on the current CUDA device, float32 and float64, median of repeated runs after
 // warm-up, each run ended by a device synchronisation: cconv / ascc forward and backward on the operator
-// benchmark's workloads (tests/bench/ops/bench_ops.cpp) beside the cuBLAS GEMM of the matching dense size
-// (at::mm [No, K*Cin] x [K*Cin, Cout]; the target for the dense 3D workload (c) is forward <= 3x GEMM), and the
-// radius search of each workload. Needs only the operator library (tests/cuda/standalone builds it alone).
+// benchmark's workloads (tests/bench/ops/bench_ops.cpp) beside the cuBLAS GEMM of the matching dense size and
+// dtype (at::mm [No, K*Cin] x [K*Cin, Cout]; the target for the dense 3D workload (c) is forward <= 2x GEMM), and
+// the radius search of each workload. Needs only the operator library (tests/cuda/standalone builds it alone).
 //
 //   build/bin/bench_cuda_ops [--reps R]
 // Exits 2 without a CUDA device.
@@ -47,9 +47,9 @@ struct Workload {
   bool ascc;
 };
 
-void bench_operator(const Workload& w, int reps) {
-  const auto fopt = at::TensorOptions().dtype(at::kFloat).device(at::kCUDA);
-  const at::Tensor out_pos = cuda(w.out_pos), inp_pos = cuda(w.inp_pos);
+void bench_operator(const Workload& w, at::ScalarType dtype, int reps) {
+  const auto fopt = at::TensorOptions().dtype(dtype).device(at::kCUDA);
+  const at::Tensor out_pos = cuda(w.out_pos).to(dtype), inp_pos = cuda(w.inp_pos).to(dtype);
   const auto nb = dmcf::ops::radius_search(inp_pos, out_pos, w.radius, w.ascc, true);
   const at::Tensor q = nb.distances / (w.radius * w.radius);
   const at::Tensor importance = w.ascc ? dmcf::naive::window_peak(q) : dmcf::naive::window_poly6(q);
@@ -82,8 +82,9 @@ void bench_operator(const Workload& w, int reps) {
   const at::Tensor a = at::randn({no, kc}, fopt), b = at::randn({kc, w.cout}, fopt);
   const double gemm = gpu_ms([&] { at::mm(a, b); }, reps);
   const double search = gpu_ms([&] { dmcf::ops::radius_search(inp_pos, out_pos, w.radius, w.ascc, true); }, reps);
-  std::printf("| %s | %.1f | %.3f | %.3f | %.3f | %.2f | %.2f | %.3f |\n", w.name,
-              double(nb.index.numel()) / double(no), fwd, bwd, gemm, fwd / gemm, bwd / fwd, search);
+  std::printf("| %s | %s | %.1f | %.3f | %.3f | %.3f | %.2f | %.2f | %.3f |\n", w.name,
+              dtype == at::kDouble ? "float64" : "float32", double(nb.index.numel()) / double(no), fwd, bwd, gemm,
+              fwd / gemm, bwd / fwd, search);
   std::fflush(stdout);
 }
 
@@ -104,9 +105,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   at::manual_seed(0);
-  std::printf("operators on the GPU (tests/bench/ops workloads), float32, ms, median of %d runs after warm-up\n\n", reps);
-  std::printf("| workload | edges/row | forward | backward | cuBLAS GEMM | fwd/GEMM | bwd/fwd | radius search |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("operators on the GPU (tests/bench/ops workloads), ms, median of %d runs after warm-up\n\n", reps);
+  std::printf("| workload | dtype | edges/row | forward | backward | cuBLAS GEMM | fwd/GEMM | bwd/fwd | radius search |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   const at::Tensor square = uniform_square(15000);
   const at::Tensor coarse = uniform_square(1000);
   const at::Tensor cube = jittered_lattice(20, 20, 15, 0.05, 0.1);
@@ -114,6 +115,6 @@ int main(int argc, char** argv) {
                             Workload{"(b) 2D cross-scale, 16->32", coarse, square, 0.08, {1, 8, 8}, 16, 32, false},
                             Workload{"(c) 3D, 32->32", cube, cube, 0.1, {4, 4, 4}, 32, 32, false},
                             Workload{"(d) ascc on (a), 32->2", square, square, 0.01, {1, 8, 8}, 32, 2, true}})
-    bench_operator(w, reps);
+    for (const at::ScalarType dtype : {at::kFloat, at::kDouble}) bench_operator(w, dtype, reps);
   return 0;
 }

@@ -1,4 +1,4 @@
-// Operator benchmark (issue 2): forward and backward of cconv / ascc on the four reference workloads, side
+// Operator benchmark: forward and backward of cconv / ascc on the four reference workloads, side
 // by side in one run with (1) the naive LibTorch composition (im2col filled by index_add, then mm) and (2)
 // torch::mm of the equivalent dense GEMM [No, K*Cin] x [K*Cin, Cout]; and the radius search, uniform grid
 // against the nanoflann KD-tree. Prints a Markdown table of medians and ratios.

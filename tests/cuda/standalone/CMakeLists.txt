@@ -1,9 +1,9 @@
 # The operators alone, for a GPU machine that lacks the framework's dependencies (yaml-cpp, HDF5, cairo, ...):
 # builds libdmcf_ops (CPU and CUDA kernels, kernels/CMakeLists.txt), test_cuda_ops and bench_cuda_ops with
 # nothing but LibTorch, nvcc, OpenMP and three header-only libraries (Eigen 3, nanoflann, Catch2 2). Headers the
-# system lacks come from DMCF_DEPS_INCLUDE, a folder holding eigen3/, nanoflann.hpp and catch2/ (made on a
-# Debian machine by `scripts/gpu_check.sh --bundle-headers DIR`). scripts/gpu_check.sh falls back to this when
-# the whole tree does not configure.
+# system lacks come from DMCF_DEPS_INCLUDE, a folder holding eigen3/, nanoflann.hpp and catch2/ (the include/
+# of the bundle that `scripts/gpu_check.sh --prepare` makes on a Debian machine). scripts/gpu_check.sh falls
+# back to this when the bundle's programs do not load on the GPU machine.
 cmake_minimum_required(VERSION 3.18)
 project(dmcf_ops_standalone LANGUAGES C CXX)
 
@@ -22,7 +22,7 @@ get_filename_component(DMCF_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../../.. ABSOLUTE)
 set(DMCF_DEPS_INCLUDE "" CACHE PATH "A folder with eigen3/, nanoflann.hpp and catch2/ for what the system lacks")
 include(${DMCF_ROOT}/cmake/DmcfOptions.cmake)
 
-find_package(Torch REQUIRED)
+include(${DMCF_ROOT}/cmake/DmcfTorch.cmake)
 find_package(OpenMP REQUIRED)
 if(DMCF_DEPS_INCLUDE)
   include_directories(SYSTEM ${DMCF_DEPS_INCLUDE})  # nanoflann.hpp, catch2/catch.hpp
