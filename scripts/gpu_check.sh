@@ -72,10 +72,12 @@ prepare() {
     grep -Ev '/(site-packages|cuda[^/]*)/|/(libc|libm|libdl|librt|libpthread|libutil|libresolv|ld-linux[^/]*|libstdc\+\+|libgcc_s|libgomp)\.so' |
     while read -r lib; do cp -L "$lib" "$bundle/lib/"; done
   strip --strip-unneeded "$bundle"/bin/* "$bundle"/lib/*.so* 2>/dev/null || true
-  for h in /usr/include/eigen3 /usr/include/nanoflann.hpp /usr/include/catch2; do
+  for h in /usr/include/eigen3/Eigen /usr/include/nanoflann.hpp /usr/include/catch2; do
     [ -e "$h" ] || die "$h not found (scripts/setup.sh installs it)"
-    cp -r "$h" "$bundle/include/"
   done
+  mkdir -p "$bundle/include/eigen3"
+  cp -r /usr/include/eigen3/Eigen "$bundle/include/eigen3/"  # not unsupported/: the operators use none of it
+  cp -r /usr/include/nanoflann.hpp /usr/include/catch2 "$bundle/include/"
   "$python" -c 'import torch; print(torch.__version__)' >"$bundle/TORCH_VERSION"
   say "bundle $bundle: $(du -sh "$bundle" | cut -f1), $(ls "$bundle/lib" | wc -l) libraries; carry it to the GPU machine"
 }

@@ -1,12 +1,16 @@
-// The one place for the differences between LibTorch versions in the c10d API that the trainer uses
-// (include only from distributed.cpp: these headers are heavy).
+// The one place for the differences between LibTorch versions (Debian's 1.13, pip's 2.11) in dmcf's C++ code:
+// they are all in the c10d API that the trainer uses (include only from distributed.cpp: these headers are
+// heavy). The build's differences (pip's libraries, libstdc++'s order) are in cmake/DmcfTorch.cmake and
+// cmake/DmcfDependencies.cmake.
 //
 // - LibTorch 1.13 (Debian 12): the Gloo declarations in ProcessGroupGloo.hpp are compiled only under
 //   USE_C10D_GLOO, which Torch's CMake config does not define, and they include the gloo headers (Debian:
 //   libgloo-dev); the symbols themselves are in libtorch_cpu. ProcessGroupGloo derives from ProcessGroup.
 // - LibTorch 2.x: ProcessGroupGloo derives from c10d::Backend (ProcessGroup became a dispatching wrapper);
 //   using the backend directly, as here, keeps working. Options, createDeviceFor*, TCPStoreOptions and
-//   Work::wait keep their 1.13 signatures (2.x adds defaulted arguments only).
+//   Work::wait keep their 1.13 signatures (2.x adds defaulted arguments only). The gloo headers are Debian's
+//   for both (pip's torch ships none): only torch's own functions take or return gloo types here.
+// - NCCL (CUDA builds of LibTorch, 2.x here): ProcessGroupNCCL, a c10d::Backend as Gloo's in 2.x.
 #pragma once
 
 #ifndef USE_C10D_GLOO

@@ -345,7 +345,7 @@ int train(const config::Config& given, const RunOptions& run) {
   const config::TrainConfig& c = config.train;
   const fs::path out = run.out;
   const int world = run.dist.world_size;
-  const c10::DeviceGuard on_device(run.device);  // the current device for what LibTorch allocates without one
+  const c10::DeviceGuard device_guard(run.device);  // the current device for what LibTorch allocates without one
   if (world > 1 && c.batch_size < world)
     throw std::runtime_error(config.file + ": train.batch_size (" + std::to_string(c.batch_size) +
                              ") is smaller than WORLD_SIZE (" + std::to_string(world) +
