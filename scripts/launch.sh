@@ -9,7 +9,8 @@
 # address of node 0 that every node reaches) and --master-port, and --node-rank 0 .. M-1; rank 0 (node 0's
 # first process) hosts the store. Each process gets OMP_NUM_THREADS = cores / N unless OMP_NUM_THREADS is set.
 # After the first failure the other ranks stop on their own (DMCF_DIST_TIMEOUT, default 60 s); any still
-# running DMCF_DIST_TIMEOUT + 30 s later are killed.
+# running DMCF_DIST_TIMEOUT + 30 s later are killed. torchrun starts dmcf's ranks the same way where it is
+# installed (pip's torch): `torchrun --no-python --nproc-per-node N dmcf train ...`.
 set -uo pipefail
 
 usage() {

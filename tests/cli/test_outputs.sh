@@ -37,9 +37,9 @@ check() {
 check generate new/data generate --config "$tiny" --out new/data
 check convert new2/dmcf convert new/data new2/dmcf --to dmcf
 check init m/model.pt init --config "$src/configs/demo.yaml" --out m/model.pt
-check train runs/r train --config "$src/configs/demo.yaml" --data new/data --out runs/r "${train_sets[@]}"
-check rollout out/r rollout --model runs/r/model --data new/data --steps 10 --out out/r
-check evaluate out/e evaluate --model runs/r/model --data new/data --steps 10 --emd-every 5 --sinkhorn-every 5 --out out/e
+check train runs/r train --config "$src/configs/demo.yaml" --data new/data --out runs/r --device cpu "${train_sets[@]}"
+check rollout out/r rollout --model runs/r/model --data new/data --steps 10 --device cpu --out out/r
+check evaluate out/e evaluate --model runs/r/model --data new/data --steps 10 --emd-every 5 --sinkhorn-every 5 --device cpu --out out/e
 check export out/x/model.pt export --model runs/r/model --out out/x/model.pt
 check render out/a/r.gif render --rollout out/r/rollout.h5 --out out/a/r.gif
 check import-tf out/tf/m.pt import-tf --checkpoint "$src/tests/data/external/dmcf/Liquid3d" \

@@ -1,12 +1,14 @@
-// A DMCF step (the WBC-SPH model, random weights) on the GPU against the same step on the CPU, and model files
-// moved between the two. Without a CUDA device the cases warn and return.
+// A DMCF step (the WBC-SPH model, random weights) on the GPU against the same step on the CPU, model files
+// moved between the two, and the exported TorchScript step on the GPU. Without a CUDA device the cases warn and return.
 #include <ATen/ATen.h>
 #include <catch2/catch.hpp>
+#include <torch/script.h>
 #include <torch/torch.h>
 
 #include <cstdio>
 
 #include "config/config.h"
+#include "export/export.h"
 #include "cuda/cuda_test_util.h"
 #include "models/dmcf.h"
 #include "models/model_file.h"
@@ -59,4 +61,28 @@ TEST_CASE("cuda model files are device-independent: written from the GPU, read o
   }
   std::remove(from_gpu.c_str());
   std::remove(from_cpu.c_str());
+}
+
+TEST_CASE("cuda export: the TorchScript step runs on the GPU with its module moved there, as on the CPU", "[cuda]") {
+  DMCF_REQUIRE_CUDA();
+  torch::manual_seed(4);
+  const dmcf::config::Config c = dmcf::config::load_config(DMCF_SOURCE_DIR "/configs/demo.yaml");
+  const dmcf::ModelPtr model = dmcf::build_model(c);
+  const std::string file = "test_cuda_model_export.pt";
+  dmcf::export_torchscript({c, model}, file);
+  torch::jit::Module cpu = torch::jit::load(file), gpu_step = torch::jit::load(file, at::kCUDA);
+  std::remove(file.c_str());
+  // A small 2D block above a floor (the demo model is 2D, spacing 0.01).
+  const at::Tensor g = at::stack(at::meshgrid({at::arange(12), at::arange(8)}, "ij"), -1).reshape({-1, 2}).to(at::kFloat);
+  const at::Tensor x = g * 0.01 + at::tensor({0.3f, 0.1f}), v = at::randn(x.sizes()) * 0.1;
+  const at::Tensor b = at::stack({at::arange(40).to(at::kFloat) * 0.01 + 0.25, at::full({40}, 0.09)}, 1);
+  const at::Tensor n = at::stack({at::zeros({40}), at::ones({40})}, 1), gravity = at::tensor({0.0f, -9.81f});
+  torch::NoGradGuard no_grad;
+  const auto want = cpu.forward({x, v, b, n, gravity}).toTuple();
+  const auto got = gpu_step.forward({gpu(x), gpu(v), gpu(b), gpu(n), gpu(gravity)}).toTuple();
+  const at::Tensor xg = got->elements()[0].toTensor();
+  REQUIRE(xg.is_cuda());
+  const at::Tensor xc = want->elements()[0].toTensor();
+  DMCF_CHECK_CLOSE(xg.cpu(), xc, 1e-4);
+  DMCF_CHECK_CLOSE(got->elements()[1].toTensor().cpu(), want->elements()[1].toTensor(), 1e-4);
 }
