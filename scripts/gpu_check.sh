@@ -23,7 +23,7 @@
 # operators beside the cuBLAS GEMM of the same dense shapes). Prints one table of the stages' times and the
 # figures, and exits non-zero on any failure.
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 
 programs=(dmcf test_cuda_ops test_cuda_model bench_cuda bench_cuda_ops)
 started=$(date +%s)
@@ -107,7 +107,9 @@ command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version,m
 if not torch.cuda.is_available(): sys.exit("gpu_check: torch sees no CUDA device")
 print("gpu_check: torch", torch.__version__, "CUDA", torch.version.cuda, "on", torch.cuda.get_device_name(0))' ||
   die "no CUDA device visible to $python's torch"
-export LD_LIBRARY_PATH="$PWD/$bundle/lib:$(torch_libs "$python")${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+torch_dirs=$(torch_libs "$python") || die "$python: torch's library folders not found"
+bundle_lib=$(cd "$bundle/lib" 2>/dev/null && pwd) || bundle_lib=""
+export LD_LIBRARY_PATH="${bundle_lib:+$bundle_lib:}$torch_dirs${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-8}
 
 declare -a stage_rows=()
@@ -176,11 +178,11 @@ echo "gpu_check: the bundle's programs do not run here ($bundle; $(head -c 400 "
 command -v nvcc >/dev/null || export PATH="/usr/local/cuda/bin:$PATH"
 command -v nvcc >/dev/null || die "nvcc not found (PATH, /usr/local/cuda/bin)"
 prefix=$("$python" -c 'import torch; print(torch.utils.cmake_prefix_path)')
-standalone=build-gpu-standalone
+standalone="build-gpu-standalone"
 rm -rf "$standalone"
 stage configure_ops 120 cmake -S tests/cuda/standalone -B "$standalone" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CUDA_COMPILER="$(command -v nvcc)" -DDMCF_WITH_CUDA=ON \
-  -DDMCF_DEPS_INCLUDE="$PWD/$bundle/include"
+  -DDMCF_DEPS_INCLUDE="$(cd "$bundle/include" 2>/dev/null && pwd)"
 stage build_ops 400 ninja -C "$standalone" dmcf_ops test_cuda_ops bench_cuda_ops
 stage cuda_ops 240 "$standalone/bin/test_cuda_ops"
 stage bench_cuda_ops 300 "$standalone/bin/bench_cuda_ops"
