@@ -27,6 +27,7 @@
 namespace dmcf::cli {
 namespace {
 
+// The usage before --device's line (kDeviceHelp) and after it.
 const char* const kUsage =
     "usage: dmcf bench (--model M | --config C) [--particles N[,N...]] [--steps K] [--sph-frames F]\n"
     "                  [--threads T] [--spacing DX] [--precision P] [--device D]\n"
@@ -37,8 +38,8 @@ const char* const kUsage =
     "  --sph-frames F    timed SPH frames per size (median reported), default 5; 0 skips the solver\n"
     "  --threads T       CPU threads, default 2\n"
     "  --spacing DX      particle spacing of the scene in m, default half the model's finest search radius\n"
-    "  --precision P     float32 (default) or bfloat16 products in the convolutions (CPUs with AVX512-BF16)\n"
-    "  --device D        where the model steps: auto (default: the first GPU, else the CPU), cpu, cuda, cuda:N\n"
+    "  --precision P     float32 (default) or bfloat16 products in the convolutions (CPUs with AVX512-BF16)\n";
+const char* const kUsageEnd =
     "Prints ms per frame of the model and of the SPH solver (frames of the model's dt) and their ratio.\n";
 
 // Median of fn's wall time in ms over `reps` runs after `warmup` runs; on a GPU each run ends when its kernels
@@ -121,7 +122,7 @@ int cmd_bench(const Args& args) {
   long steps = 10, sph_frames = 5, threads = 2;
   std::string precision = "float32", device_spec = "auto";
   double spacing = 0;
-  ArgParser p("dmcf bench", kUsage);
+  ArgParser p("dmcf bench", std::string(kUsage) + kDeviceHelp + kUsageEnd);
   p.value("--model", &model_path).value("--config", &config_path).custom("--particles", [&](const std::string& v) {
     for (const auto& n : split_list(v)) counts.push_back(to_integer<long>(n, 1));
   });

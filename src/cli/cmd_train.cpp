@@ -16,7 +16,7 @@
 namespace dmcf::cli {
 
 int cmd_train(const Args& args) {
-  const char* usage =
+  const std::string usage = std::string(
       "usage: dmcf train --config C [--data DIR] [--out RUN] [--set key=value ...] [--resume | --overwrite]\n"
       "                  [--threads N] [--device D]\n"
       "  trains the config's model on its data (data.path, or --data) into RUN (default runs/<config name>):\n"
@@ -24,8 +24,8 @@ int cmd_train(const Args& args) {
       "  is continued from its last checkpoint with --resume, replaced with --overwrite, and refused otherwise.\n"
       "  data parallel with WORLD_SIZE > 1 (RANK, LOCAL_RANK, MASTER_ADDR, MASTER_PORT; DMCF_DIST_TIMEOUT\n"
       "  seconds, default 60): start it as scripts/launch.sh --nproc N -- dmcf train ... or torchrun --no-python\n"
-      "  --nproc-per-node N dmcf train ...; ranks on GPUs take cuda:LOCAL_RANK and NCCL, on the CPU Gloo.\n"
-      "  --device D  auto (default: the first GPU, else the CPU), cpu, cuda or cuda:N\n";
+      "  --nproc-per-node N dmcf train ...; ranks on GPUs take cuda:LOCAL_RANK and NCCL, on the CPU Gloo.\n") +
+      kDeviceHelp;
   std::string config, data, out;
   std::vector<std::string> overrides;
   train::RunOptions run;
