@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include "data/formats.h"
 #include "output/output.h"
 
@@ -384,6 +386,15 @@ std::unique_ptr<TrajectoryReader> DataSet::open(const Split& split, ReadOptions 
   throw std::logic_error("DataSet::open: bad format");
 }
 
+const Split& DataSet::split(const std::string& name) const {
+  std::string names;
+  for (const auto& sp : splits) {
+    if (sp.name == name) return sp;
+    names += (names.empty() ? "" : ", ") + sp.name;
+  }
+  throw std::runtime_error(path + ": no split '" + name + "' (it has: " + names + ")");
+}
+
 std::unique_ptr<DataSetWriter> make_writer(Format format, const std::string& dir, const Metadata& source,
                                            const WriteOptions& options) {
   fs::create_directories(dir);
@@ -464,6 +475,61 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
       throw refused("", e);
     }
   });
+}
+
+namespace {
+
+// What hdf5_copy's stamp records of the source: every file's path, size and modification time.
+nlohmann::json source_stamp(const DataSet& ds) {
+  std::vector<std::string> files;
+  for (const auto& split : ds.splits) files.insert(files.end(), split.files.begin(), split.files.end());
+  const fs::path root = fs::is_directory(ds.path) ? fs::path(ds.path) : fs::path(ds.path).parent_path();
+  if (fs::exists(root / "metadata.json")) files.push_back((root / "metadata.json").string());
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& f : files)
+    list.push_back({{"path", fs::weakly_canonical(fs::absolute(f)).string()},
+                    {"size", fs::file_size(f)},
+                    {"modified", fs::last_write_time(f).time_since_epoch().count()}});
+  return {{"source", fs::weakly_canonical(fs::absolute(ds.path)).string()}, {"files", list}};
+}
+
+bool stamp_matches(const fs::path& dir, const nlohmann::json& stamp) {
+  if (!fs::exists(dir / "source.json")) return false;
+  try {
+    return read_json_file((dir / "source.json").string()) == stamp;
+  } catch (const std::runtime_error&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+DataSet hdf5_copy(const DataSet& ds, const std::string& cache_root, const ProgressFn& progress) {
+  if (ds.format == Format::hdf5) return ds;
+  const nlohmann::json stamp = source_stamp(ds);
+  const std::string source = stamp["source"];
+  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a of the absolute path
+  for (unsigned char c : source) hash = (hash ^ c) * 1099511628211ull;
+  char tag[20];
+  std::snprintf(tag, sizeof tag, "%016llx", static_cast<unsigned long long>(hash));
+  const fs::path dir = fs::path(cache_root) / (fs::path(source).filename().string() + "-" + tag);
+  if (!stamp_matches(dir, stamp)) {
+    // Converted beside the copy under a name of this process's own, then renamed into place: a process that
+    // finds the copy made by another meanwhile keeps that one.
+    const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
+    fs::create_directories(cache_root);
+    fs::remove_all(tmp);
+    convert_dataset(ds, tmp.string(), Format::hdf5, progress);
+    write_whole_file((tmp / "source.json").string(), stamp.dump(2) + "\n");
+    std::error_code ec;
+    if (!stamp_matches(dir, stamp)) {
+      fs::remove_all(dir, ec);
+      fs::rename(tmp, dir, ec);
+    }
+    fs::remove_all(tmp, ec);
+    if (!stamp_matches(dir, stamp)) throw std::runtime_error(dir.string() + ": cannot write the HDF5 copy of " + source);
+  }
+  return open_dataset(dir.string());
 }
 
 SplitSummary summarize(const DataSet& ds, const Split& split, const ProgressFn& progress) {

@@ -51,6 +51,8 @@ struct DataSet {
   std::vector<Split> splits;
 
   std::unique_ptr<TrajectoryReader> open(const Split& split, ReadOptions options = {}) const;
+  // The split called `name`; throws std::runtime_error naming the data set and its splits when it has none.
+  const Split& split(const std::string& name) const;
 };
 
 // Detects the format of PATH: a GNS directory (metadata.json + *.tfrecord), a DMCF directory
@@ -107,6 +109,12 @@ using ProgressFn = std::function<void(const std::string& split, std::uint64_t do
 // (see is_planar) is converted as 2D.
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress = {},
                      const WriteOptions& options = {}, bool overwrite = false);
+
+// The data set as HDF5, whose frames can be read on demand (Hdf5Frames): `ds` itself when it is HDF5, else a copy
+// converted once into CACHE_ROOT/NAME-HASH (HASH of the source's absolute path) and reused while the source's
+// files keep their sizes and modification times, which CACHE_ROOT/NAME-HASH/source.json records (written last,
+// so an interrupted conversion is redone). Processes converting the same source at once agree on one copy.
+DataSet hdf5_copy(const DataSet& ds, const std::string& cache_root, const ProgressFn& progress = {});
 
 // Whether a DMCF data set may be 2D stored as 3D (3D and no bounds stated), and whether it is: z = 0 in every
 // position, velocity, gravity, boundary sample and normal. Reads the whole data set.

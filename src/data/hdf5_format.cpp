@@ -3,6 +3,8 @@
 // samples, mass, viscosity, step_context; attributes key, dt, gravity, scene_id) and metadata.json beside.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <mutex>
 #include <stdexcept>
 
 #include "data/formats.h"
@@ -16,28 +18,137 @@ using h5::Handle;
 using h5::has_link;
 using h5::shape_text;
 
+// Collects the names of a file's groups; an object HDF5 cannot read stops the listing with an error.
+herr_t collect_group(hid_t g, const char* name, const H5L_info_t*, void* data) {
+  H5O_info_t info;
+  if (H5Oget_info_by_name(g, name, &info, H5P_DEFAULT) < 0) return -1;
+  if (info.type == H5O_TYPE_GROUP) static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+
+// The file opened read-only and the names of its trajectories' groups.
+Handle open_groups(const std::string& file, std::vector<std::string>& groups) {
+  h5::quiet_errors();
+  Handle f(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!f.ok()) throw std::runtime_error(file + ": cannot open as HDF5");
+  if (H5Literate(f.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, &collect_group, &groups) < 0)
+    throw std::runtime_error(file + ": cannot list the trajectories' groups (a corrupt file?)");
+  return f;
+}
+
+// Opens dataset `name` of group `g` and checks its rank; `dims` gets its extent.
+Handle open_dataset_of_rank(hid_t g, const char* name, std::size_t rank, std::vector<hsize_t>& dims) {
+  Handle d(H5Dopen2(g, name, H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) throw std::runtime_error(std::string("cannot open dataset '") + name + "'");
+  dims = h5::dims(d.get());
+  if (dims.size() != rank)
+    throw std::runtime_error(std::string("dataset '") + name + "' has shape " + shape_text(dims) + ", expected " +
+                             std::to_string(rank) + " dimensions");
+  return d;
+}
+
+// Reads dataset `name` of the expected rank into `out` (unless null) as `mem_type`; returns its dims.
+template <class T>
+std::vector<hsize_t> read(hid_t g, const char* name, std::size_t rank, hid_t mem_type, std::vector<T>* out) {
+  std::vector<hsize_t> dims;
+  const Handle d = open_dataset_of_rank(g, name, rank, dims);
+  if (out) {
+    std::size_t n = 1;
+    for (auto x : dims) n *= std::size_t(x);
+    out->resize(n);
+    if (n && H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) < 0)
+      throw std::runtime_error(std::string("cannot read dataset '") + name + "' (unsupported type or corrupt)");
+  }
+  return dims;
+}
+
+// Frames [first, first + count) of the [T, N, dim] float dataset `name` into `out`.
+void read_frames(hid_t g, const char* name, hsize_t first, hsize_t count, std::vector<float>& out) {
+  std::vector<hsize_t> dims;
+  const Handle d = open_dataset_of_rank(g, name, 3, dims);
+  if (first + count > dims[0])
+    throw std::runtime_error(std::string("dataset '") + name + "' has shape " + shape_text(dims) + ", no frames " +
+                             std::to_string(first) + " to " + std::to_string(first + count - 1));
+  const hsize_t start[3] = {first, 0, 0}, extent[3] = {count, dims[1], dims[2]};
+  const Handle file_space(H5Dget_space(d.get()), H5Sclose), memory(H5Screate_simple(3, extent, nullptr), H5Sclose);
+  out.resize(std::size_t(count * dims[1] * dims[2]));
+  if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, extent, nullptr) < 0 ||
+      (count && H5Dread(d.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(), H5P_DEFAULT, out.data()) < 0))
+    throw std::runtime_error(std::string("cannot read frames ") + std::to_string(first) + " to " +
+                             std::to_string(first + count - 1) + " of dataset '" + name +
+                             "' (a corrupt or changed file?)");
+}
+
+// A numeric attribute's values, none where the group has no such attribute.
+template <class T>
+std::vector<T> numbers(hid_t g, const char* name) {
+  if (H5Aexists(g, name) <= 0) return {};
+  return h5::Attribute(g, name).numbers<T>("");
+}
+
+// Trajectory `index` (group `name`) into `t`; with `bulk` false, position and velocity stay empty. Returns
+// whether the group holds velocities.
+bool read_group(hid_t file, const std::string& name, std::size_t index, const Metadata& md, bool bulk,
+                Trajectory& t) {
+  Handle g(H5Gopen2(file, name.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.ok()) throw std::runtime_error("cannot open the group");
+  if (!has_link(g.get(), "position")) throw std::runtime_error("no dataset 'position'");
+  if (!has_link(g.get(), "particle_type")) throw std::runtime_error("no dataset 'particle_type'");
+  const auto pd = read(g.get(), "position", 3, H5T_NATIVE_FLOAT, bulk ? &t.position : nullptr);
+  if (!bulk) t.position.clear();
+  t.frames = std::int64_t(pd[0]);
+  t.particles = std::int64_t(pd[1]);
+  t.dim = int(pd[2]);
+  if (md.dim && t.dim != md.dim)
+    throw std::runtime_error("position has shape " + shape_text(pd) + " but metadata.json says dim " +
+                             std::to_string(md.dim));
+  const auto td = read(g.get(), "particle_type", 1, H5T_NATIVE_INT64, &t.particle_type);
+  if (std::int64_t(td[0]) != t.particles)
+    throw std::runtime_error("particle counts disagree: position " + shape_text(pd) + ", particle_type " +
+                             shape_text(td));
+  const auto optional = [&](const char* ds, std::size_t rank, std::vector<float>& out, bool read_it) {
+    out.clear();
+    if (!has_link(g.get(), ds)) return false;
+    const auto dims = read(g.get(), ds, rank, H5T_NATIVE_FLOAT, read_it ? &out : nullptr);
+    if (rank == 3 && !read_it && dims != pd)
+      throw std::runtime_error(std::string("dataset '") + ds + "' has shape " + shape_text(dims) + ", position " +
+                               shape_text(pd));
+    return true;
+  };
+  const bool has_velocity = optional("velocity", 3, t.velocity, bulk);
+  optional("boundary_position", 2, t.boundary_position, true);
+  optional("boundary_normal", 2, t.boundary_normal, true);
+  optional("mass", 1, t.mass, true);
+  optional("viscosity", 1, t.viscosity, true);
+  optional("step_context", 2, t.step_context, true);
+  const auto key = numbers<std::int64_t>(g.get(), "key");
+  t.key = key.empty() ? std::int64_t(index) : key[0];
+  const auto dt = numbers<double>(g.get(), "dt");
+  t.dt = dt.empty() ? md.dt : dt[0];
+  t.gravity = numbers<float>(g.get(), "gravity");
+  t.scene_id = H5Aexists(g.get(), "scene_id") > 0 ? h5::Attribute(g.get(), "scene_id").text("") : std::string();
+  complete_from_metadata(t, md);
+  check_shapes(t);
+  check_finite(t);
+  return has_velocity;
+}
+
+std::uint64_t file_size(const std::string& file) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(file, ec);
+  return ec ? 0 : std::uint64_t(n);
+}
+
 class Hdf5Reader final : public TrajectoryReader {
  public:
   Hdf5Reader(std::string file, const Metadata& md, ReadOptions options)
-      : file_(std::move(file)), md_(md), options_(options) {
-    h5::quiet_errors();
-    f_ = Handle(H5Fopen(file_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-    if (!f_.ok()) throw std::runtime_error(file_ + ": cannot open as HDF5");
-    if (H5Literate(f_.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, &Hdf5Reader::collect, &groups_) < 0)
-      throw std::runtime_error(file_ + ": cannot list the trajectories' groups (a corrupt file?)");
-    std::FILE* f = std::fopen(file_.c_str(), "rb");
-    if (f) {
-      std::fseek(f, 0, SEEK_END);
-      total_ = std::uint64_t(ftello(f));
-      std::fclose(f);
-    }
-  }
+      : file_(std::move(file)), md_(md), options_(options), f_(open_groups(file_, groups_)), total_(file_size(file_)) {}
 
   bool next(Trajectory& out) override {
     if (index_ >= groups_.size()) return false;
     const std::string& name = groups_[index_++];
     try {
-      read_group(name, out);
+      read_group(f_.get(), name, index_ - 1, md_, options_.bulk, out);
     } catch (const std::exception& e) {
       throw std::runtime_error(file_ + ": group '" + name + "' (trajectory " + std::to_string(index_ - 1) +
                                "): " + e.what());
@@ -49,83 +160,11 @@ class Hdf5Reader final : public TrajectoryReader {
   std::uint64_t bytes_total() const override { return total_; }
 
  private:
-  // Collects the names of the file's groups; an object HDF5 cannot read stops the listing with an error.
-  static herr_t collect(hid_t g, const char* name, const H5L_info_t*, void* data) {
-    H5O_info_t info;
-    if (H5Oget_info_by_name(g, name, &info, H5P_DEFAULT) < 0) return -1;
-    if (info.type == H5O_TYPE_GROUP) static_cast<std::vector<std::string>*>(data)->push_back(name);
-    return 0;
-  }
-
-  // Reads dataset `name` of the expected rank into `out` as `mem_type`; returns its dims.
-  template <class T>
-  std::vector<hsize_t> read(hid_t g, const char* name, std::size_t rank, hid_t mem_type, std::vector<T>* out) {
-    Handle d(H5Dopen2(g, name, H5P_DEFAULT), H5Dclose);
-    if (!d.ok()) throw std::runtime_error(std::string("cannot open dataset '") + name + "'");
-    auto dims = h5::dims(d.get());
-    if (dims.size() != rank)
-      throw std::runtime_error(std::string("dataset '") + name + "' has shape " + shape_text(dims) + ", expected " +
-                               std::to_string(rank) + " dimensions");
-    if (out) {
-      std::size_t n = 1;
-      for (auto x : dims) n *= std::size_t(x);
-      out->resize(n);
-      if (n && H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) < 0)
-        throw std::runtime_error(std::string("cannot read dataset '") + name + "' (unsupported type or corrupt)");
-    }
-    return dims;
-  }
-
-  // A numeric attribute's values, none where the group has no such attribute.
-  template <class T>
-  static std::vector<T> numbers(hid_t g, const char* name) {
-    if (H5Aexists(g, name) <= 0) return {};
-    return h5::Attribute(g, name).numbers<T>("");
-  }
-
-  void read_group(const std::string& name, Trajectory& t) {
-    Handle g(H5Gopen2(f_.get(), name.c_str(), H5P_DEFAULT), H5Gclose);
-    if (!g.ok()) throw std::runtime_error("cannot open the group");
-    if (!has_link(g.get(), "position")) throw std::runtime_error("no dataset 'position'");
-    if (!has_link(g.get(), "particle_type")) throw std::runtime_error("no dataset 'particle_type'");
-    const auto pd = read(g.get(), "position", 3, H5T_NATIVE_FLOAT, options_.bulk ? &t.position : nullptr);
-    if (!options_.bulk) t.position.clear();
-    t.frames = std::int64_t(pd[0]);
-    t.particles = std::int64_t(pd[1]);
-    t.dim = int(pd[2]);
-    if (md_.dim && t.dim != md_.dim)
-      throw std::runtime_error("position has shape " + shape_text(pd) + " but metadata.json says dim " +
-                               std::to_string(md_.dim));
-    const auto td = read(g.get(), "particle_type", 1, H5T_NATIVE_INT64, &t.particle_type);
-    if (std::int64_t(td[0]) != t.particles)
-      throw std::runtime_error("particle counts disagree: position " + shape_text(pd) + ", particle_type " +
-                               shape_text(td));
-    const auto optional = [&](const char* ds, std::size_t rank, std::vector<float>& out, bool bulk) {
-      out.clear();
-      if (has_link(g.get(), ds)) read(g.get(), ds, rank, H5T_NATIVE_FLOAT, bulk ? &out : nullptr);
-    };
-    optional("velocity", 3, t.velocity, options_.bulk);
-    optional("boundary_position", 2, t.boundary_position, true);
-    optional("boundary_normal", 2, t.boundary_normal, true);
-    optional("mass", 1, t.mass, true);
-    optional("viscosity", 1, t.viscosity, true);
-    optional("step_context", 2, t.step_context, true);
-    const auto key = numbers<std::int64_t>(g.get(), "key");
-    t.key = key.empty() ? std::int64_t(index_ - 1) : key[0];
-    const auto dt = numbers<double>(g.get(), "dt");
-    t.dt = dt.empty() ? md_.dt : dt[0];
-    t.gravity = numbers<float>(g.get(), "gravity");
-    t.scene_id = H5Aexists(g.get(), "scene_id") > 0 ? h5::Attribute(g.get(), "scene_id").text("") : std::string();
-    complete_from_metadata(t, md_);
-    check_shapes(t);
-    check_finite(t);
-  }
-
   std::string file_;
   Metadata md_;
   ReadOptions options_;
-  Handle f_;
   std::vector<std::string> groups_;
+  Handle f_;
   std::size_t index_ = 0;
   std::uint64_t total_ = 0;
 };
@@ -225,6 +264,115 @@ class Hdf5Writer final : public DataSetWriter {
 };
 
 }  // namespace
+
+namespace {
+
+// HDF5 (as Debian builds it) is not thread-safe: every random-access read in the process takes this lock.
+std::mutex& hdf5_lock() {
+  static std::mutex m;
+  return m;
+}
+
+// Frames per chunk of a group's positions; 1 when they are not chunked.
+std::int64_t position_chunk_frames(hid_t file, const std::string& group) {
+  const Handle d(H5Dopen2(file, (group + "/position").c_str(), H5P_DEFAULT), H5Dclose);
+  const Handle plist(d.ok() ? H5Dget_create_plist(d.get()) : -1, H5Pclose);
+  hsize_t chunk[3] = {1, 1, 1};
+  if (!plist.ok() || H5Pget_layout(plist.get()) != H5D_CHUNKED || H5Pget_chunk(plist.get(), 3, chunk) != 3) return 1;
+  return std::int64_t(std::max<hsize_t>(1, chunk[0]));
+}
+
+}  // namespace
+
+struct Hdf5Frames::Impl {
+  std::string file;
+  Metadata md;
+  std::vector<std::string> groups;
+  Handle f;
+  std::vector<Trajectory> headers;
+  std::vector<bool> has_velocity;
+  std::vector<std::int64_t> chunk_frames;
+  std::uint64_t size = 0;
+  std::filesystem::file_time_type modified;
+};
+
+Hdf5Frames::Hdf5Frames(const std::string& file, const Metadata& md) : impl_(std::make_unique<Impl>()) {
+  const std::lock_guard<std::mutex> lock(hdf5_lock());
+  Impl& m = *impl_;
+  m.file = file;
+  m.md = md;
+  m.f = open_groups(file, m.groups);
+  m.size = file_size(file);
+  std::error_code ec;
+  m.modified = std::filesystem::last_write_time(file, ec);
+  m.headers.resize(m.groups.size());
+  for (std::size_t k = 0; k < m.groups.size(); ++k) {
+    try {
+      m.has_velocity.push_back(read_group(m.f.get(), m.groups[k], k, md, false, m.headers[k]));
+      m.chunk_frames.push_back(position_chunk_frames(m.f.get(), m.groups[k]));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(file + ": group '" + m.groups[k] + "' (trajectory " + std::to_string(k) + "): " +
+                               e.what());
+    }
+  }
+}
+
+Hdf5Frames::~Hdf5Frames() {
+  const std::lock_guard<std::mutex> lock(hdf5_lock());
+  impl_.reset();
+}
+
+std::size_t Hdf5Frames::size() const { return impl_->headers.size(); }
+const Trajectory& Hdf5Frames::header(std::size_t k) const { return impl_->headers.at(k); }
+std::int64_t Hdf5Frames::chunk_frames(std::size_t k) const { return impl_->chunk_frames.at(k); }
+const std::string& Hdf5Frames::file() const { return impl_->file; }
+
+void Hdf5Frames::read(std::size_t k, std::int64_t first, std::int64_t count, Trajectory& out) const {
+  const Impl& m = *impl_;
+  const Trajectory& h = m.headers.at(k);
+  const std::string frames = "frames " + std::to_string(first) + " to " + std::to_string(first + count - 1);
+  const std::string where = m.file + ": group '" + m.groups[k] + "' (trajectory " + std::to_string(k) + ")";
+  if (first < 0 || count < 1 || first + count > h.frames)
+    throw std::out_of_range(where + ": " + frames + " requested of " + std::to_string(h.frames));
+  // Velocities computed from positions need the next frame (and, for the last frame alone, the one before).
+  const bool forward = !m.has_velocity[k] && m.md.forward_difference_velocity && h.dt > 0;
+  const std::int64_t after = forward && first + count < h.frames ? 1 : 0;
+  const std::int64_t before = forward && count + after < 2 && first > 0 ? 1 : 0;
+  out = h;
+  {
+    const std::lock_guard<std::mutex> lock(hdf5_lock());
+    std::error_code ec;
+    const std::uint64_t size = file_size(m.file);
+    if (size != m.size || std::filesystem::last_write_time(m.file, ec) != m.modified)
+      throw std::runtime_error(m.file + ": changed since it was opened (" + std::to_string(m.size) + " bytes then, " +
+                               std::to_string(size) + " now, or modified) when reading " + frames + " of trajectory " +
+                               std::to_string(k));
+    try {
+      Handle g(H5Gopen2(m.f.get(), m.groups[k].c_str(), H5P_DEFAULT), H5Gclose);
+      if (!g.ok()) throw std::runtime_error("cannot open the group");
+      read_frames(g.get(), "position", hsize_t(first - before), hsize_t(before + count + after), out.position);
+      if (m.has_velocity[k]) read_frames(g.get(), "velocity", hsize_t(first), hsize_t(count), out.velocity);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(where + ": " + e.what());
+    }
+  }
+  out.frames = before + count + after;
+  complete_from_metadata(out, m.md);
+  const std::size_t row = std::size_t(h.particles) * std::size_t(h.dim);
+  const auto trim = [&](std::vector<float>& v) {
+    if (v.empty() || (before == 0 && after == 0)) return;
+    v.erase(v.end() - std::ptrdiff_t(std::size_t(after) * row), v.end());
+    v.erase(v.begin(), v.begin() + std::ptrdiff_t(std::size_t(before) * row));
+  };
+  if (forward) trim(out.velocity);
+  trim(out.position);
+  out.frames = count;
+  try {
+    check_finite(out, first);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
+}
 
 std::unique_ptr<TrajectoryReader> hdf5_reader(const std::string& file, const Metadata& md, ReadOptions options) {
   return std::make_unique<Hdf5Reader>(file, md, options);

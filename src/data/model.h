@@ -77,8 +77,9 @@ std::map<std::int64_t, Role> gns_roles();           // 3 kinematic, everything e
 std::map<std::int64_t, Role> lagrangebench_roles(); // 0 fluid, 1 static wall, 2 moving wall, 3 rigid body
 
 // Throws std::runtime_error naming the first non-finite value of the trajectory's arrays, with the frame and the
-// particle for positions and velocities ("frame 3, particle 2: velocity[3, 2, 0] is Inf").
-void check_finite(const Trajectory& t);
+// particle for positions and velocities ("frame 3, particle 2: velocity[3, 2, 0] is Inf"); the frames are counted
+// from `first_frame` (that of the trajectory's first frame, for a part of a trajectory).
+void check_finite(const Trajectory& t, std::int64_t first_frame = 0);
 
 // Throws std::runtime_error when the array sizes disagree with frames/particles/dim.
 void check_shapes(const Trajectory& t);

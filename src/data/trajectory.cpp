@@ -57,13 +57,13 @@ std::string non_finite_name(float x) { return std::isnan(x) ? "NaN" : "Inf"; }
 
 }  // namespace
 
-void check_finite(const Trajectory& t) {
+void check_finite(const Trajectory& t, std::int64_t first_frame) {
   const std::size_t dim = std::size_t(std::max(t.dim, 1)), per_frame = std::size_t(t.particles) * dim;
   for (const auto& [name, v] : {std::pair<const char*, const std::vector<float>*>{"position", &t.position},
                                 {"velocity", &t.velocity}}) {
     const std::size_t i = first_non_finite(*v);
     if (i == v->size()) continue;
-    const std::size_t f = i / per_frame, p = i % per_frame / dim;
+    const std::size_t f = i / per_frame + std::size_t(first_frame), p = i % per_frame / dim;
     throw std::runtime_error("frame " + std::to_string(f) + ", particle " + std::to_string(p) + ": " + name + "[" +
                              std::to_string(f) + ", " + std::to_string(p) + ", " + std::to_string(i % dim) +
                              "] is " + non_finite_name((*v)[i]));
