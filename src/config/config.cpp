@@ -10,7 +10,7 @@ namespace dmcf::config {
 namespace {
 
 void read_data(const YamlReader& r, const YAML::Node& n, DataConfig& d) {
-  r.keys(n, "data", {"path", "train_split", "valid_split", "train_fraction", "gravity"});
+  r.keys(n, "data", {"path", "train_split", "valid_split", "train_fraction", "gravity", "cache_mb"});
   if (n["path"]) d.path = r.text(n["path"], "data.path");
   if (n["train_split"]) d.train_split = r.text(n["train_split"], "data.train_split");
   if (n["valid_split"]) d.valid_split = r.text(n["valid_split"], "data.valid_split");
@@ -19,6 +19,12 @@ void read_data(const YamlReader& r, const YAML::Node& n, DataConfig& d) {
     if (d.train_fraction > 1) r.expected(n["train_fraction"], "data.train_fraction", "a number in (0, 1]");
   }
   if (n["gravity"]) d.gravity = r.numbers(n["gravity"], "data.gravity");
+  if (const YAML::Node c = n["cache_mb"]) {
+    if (c.IsScalar() && c.Scalar() == "all") d.cache_mb = DataConfig::kCacheAll;
+    else if (c.IsScalar() && !c.Scalar().empty() && c.Scalar().find_first_not_of("0123456789") == std::string::npos)
+      d.cache_mb = r.integer(c, "data.cache_mb", 0);
+    else r.expected(c, "data.cache_mb", "an integer >= 0 (MB) or all");
+  }
 }
 
 // A schedule from the keys values_key and boundaries_key; either may be left out (the default's is kept).

@@ -17,6 +17,10 @@ struct DataConfig {
   std::string valid_split = "valid";
   double train_fraction = 1;         // the first fraction of the training trajectories (sample-efficiency study)
   std::vector<double> gravity;       // [dim] for data sets that carry none; empty: (0, -9.81[, 0])
+  // MB of frames the trainer keeps in memory, read from disk on demand (of all ranks on one machine together);
+  // unset: a quarter of the machine's memory; kCacheAll ("all"): every trajectory read into memory at the start.
+  std::optional<int64_t> cache_mb;
+  static constexpr int64_t kCacheAll = -1;
 };
 
 // A piecewise-constant schedule: values[k] from boundaries[k-1] on (values has one more entry).

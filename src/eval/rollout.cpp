@@ -149,9 +149,9 @@ std::vector<scene::Scene> load_scenes(const std::string& path, const std::string
 }
 
 void check_scenes(const StepModel& model, const std::string& name, const std::vector<scene::Scene>& scenes) {
-  for (const auto& s : scenes) scene::check_compatible(model, s, name, /*any_dt=*/true);
+  for (const auto& s : scenes) scene::check_compatible(model, scene::info_of(s), name, /*any_dt=*/true);
   if (scenes.empty()) return;
-  if (const std::string m = scene::dt_mismatch(model, scenes[0], name); !m.empty())
+  if (const std::string m = scene::dt_mismatch(model, scene::info_of(scenes[0]), name); !m.empty())
     std::fprintf(stderr, "warning: %s; rolling out with the model's step\n", m.c_str());
 }
 

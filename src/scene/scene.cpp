@@ -3,6 +3,7 @@
 #include <ATen/ATen.h>
 
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "data/formats.h"
@@ -87,30 +88,40 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
   }
   s.fluid_index = at::tensor(fluid, at::kLong);
   s.particle_type = at::tensor(t.particle_type, at::kLong);
-  s.all_positions = from_floats(t.position, {T, t.particles, t.dim}).slice(2, 0, dim).contiguous();
+  // Every particle a fluid one (and no z dropped): the positions are all of them, not held twice.
+  s.all_positions = fluid.size() == std::size_t(t.particles) && dim == t.dim
+                        ? s.positions
+                        : from_floats(t.position, {T, t.particles, t.dim}).slice(2, 0, dim).contiguous();
   return s;
+}
+
+std::size_t kept_trajectories(std::size_t n, double fraction) {
+  return std::min(n, std::max<std::size_t>(1, std::size_t(std::ceil(fraction * double(n) - 1e-9))));
+}
+
+std::string trajectory_name(const std::string& split, std::size_t k) {
+  char id[24];
+  std::snprintf(id, sizeof id, "%05zu", k);
+  return split + "/" + id;
 }
 
 std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split, const SceneOptions& options,
                               double fraction) {
-  const data::Split* found = nullptr;
-  std::string names;
-  for (const auto& sp : ds.splits) {
-    if (sp.name == split) found = &sp;
-    names += (names.empty() ? "" : ", ") + sp.name;
-  }
-  if (!found) throw std::runtime_error(ds.path + ": no split '" + split + "' (it has: " + names + ")");
-  std::vector<Scene> scenes;
-  auto reader = ds.open(*found);
+  const data::Split& sp = ds.split(split);
   data::Trajectory t;
-  for (int64_t k = 0; reader->next(t); ++k) {
-    char id[24];
-    std::snprintf(id, sizeof id, "%05lld", static_cast<long long>(k));
-    scenes.push_back(make_scene(t, ds.metadata, split + "/" + id, options));
+  // A fraction needs the count first: a pass over the headers (cheap for HDF5), so that only the trajectories
+  // kept are read whole.
+  std::size_t keep = SIZE_MAX;
+  if (fraction < 1) {
+    std::size_t n = 0;
+    for (auto headers = ds.open(sp, data::ReadOptions{false}); headers->next(t);) ++n;
+    keep = kept_trajectories(n, fraction);
   }
+  std::vector<Scene> scenes;
+  auto reader = ds.open(sp);
+  for (std::size_t k = 0; k < keep && reader->next(t); ++k)
+    scenes.push_back(make_scene(t, ds.metadata, trajectory_name(split, k), options));
   if (scenes.empty()) throw std::runtime_error(ds.path + ": split '" + split + "' has no trajectories");
-  const auto keep = std::max<std::size_t>(1, std::size_t(std::ceil(fraction * double(scenes.size()) - 1e-9)));
-  scenes.resize(std::min(keep, scenes.size()));
   return scenes;
 }
 
@@ -144,14 +155,16 @@ Scene tank(int64_t n, double spacing, int64_t frames, double dt) {
   return s;
 }
 
-void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name, bool any_dt) {
+TrajectoryInfo info_of(const Scene& s) { return {s.name, s.dim, s.dt, s.frames(), s.first_frame, s.particles()}; }
+
+void check_compatible(const StepModel& model, const TrajectoryInfo& scene, const std::string& model_name, bool any_dt) {
   if (model.dim() != scene.dim)
     throw std::runtime_error(model_name + " is a " + std::to_string(model.dim()) + "D model; " + scene.name + " is " +
                              std::to_string(scene.dim) + "D");
   if (const std::string m = dt_mismatch(model, scene, model_name); !any_dt && !m.empty()) throw std::runtime_error(m);
 }
 
-std::string dt_mismatch(const StepModel& model, const Scene& scene, const std::string& model_name) {
+std::string dt_mismatch(const StepModel& model, const TrajectoryInfo& scene, const std::string& model_name) {
   if (std::abs(model.dt() - scene.dt) <= 1e-6 * scene.dt) return "";
   return model_name + " steps dt = " + std::to_string(model.dt()) + " s; " + scene.name + " has frames dt = " +
          std::to_string(scene.dt) + " s apart";

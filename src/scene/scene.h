@@ -34,6 +34,18 @@ struct Scene {
   SceneState state(int64_t t, int input_frames) const;
 };
 
+// What draws of samples and checks of models need of a trajectory: its scene's shape, time step and first frame
+// with a velocity, without its frames.
+struct TrajectoryInfo {
+  std::string name;
+  int dim = 0;
+  double dt = 0;
+  int64_t frames = 0;
+  int64_t first_frame = 0;
+  int64_t particles = 0;  // fluid particles
+};
+TrajectoryInfo info_of(const Scene& s);
+
 struct SceneOptions {
   std::vector<double> gravity;  // [dim] for data without gravity; empty: (0, -9.81[, 0])
   int dim = 0;                  // 2: read 3D data whose z is 0 everywhere (DMCF files) as 2D; 0: as stored
@@ -47,8 +59,11 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
                  const SceneOptions& options = {});
 
 // Every trajectory of a split (the first `fraction` of them, at least one), read into memory.
+// kept_trajectories(n, fraction) is how many that is of n; trajectory_name the scenes' names ("train/00003").
 std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split, const SceneOptions& options,
                               double fraction = 1.0);
+std::size_t kept_trajectories(std::size_t n, double fraction);
+std::string trajectory_name(const std::string& split, std::size_t k);
 
 // The benchmark scene (`dmcf bench`, bench_train): n fluid particles on a square lattice at `spacing` in the
 // lower-left corner of a 2D tank of side 150 spacings with 1200 wall samples (spacing / 2, normals inwards),
@@ -56,10 +71,11 @@ std::vector<Scene> load_split(const data::DataSet& ds, const std::string& split,
 Scene tank(int64_t n, double spacing, int64_t frames, double dt);
 
 // Throws when the model's dimension, or its time step unless `any_dt`, disagrees with the scene's (names both).
-void check_compatible(const StepModel& model, const Scene& scene, const std::string& model_name, bool any_dt = false);
+void check_compatible(const StepModel& model, const TrajectoryInfo& scene, const std::string& model_name,
+                      bool any_dt = false);
 
 // "" when the model steps the scene's dt, else a sentence naming both.
-std::string dt_mismatch(const StepModel& model, const Scene& scene, const std::string& model_name);
+std::string dt_mismatch(const StepModel& model, const TrajectoryInfo& scene, const std::string& model_name);
 
 // The state after a model step: the new positions and velocities, and the history shifted by one frame.
 SceneState advance(const SceneState& state, const StepResult& step);

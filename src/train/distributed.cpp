@@ -37,6 +37,7 @@ DistEnv dist_env_from_environment() {
   const std::string of_world = " (WORLD_SIZE=" + std::to_string(e.world_size) + ")";
   e.rank = env_int("RANK", 0, 0, e.world_size - 1, of_world);
   e.local_rank = env_int("LOCAL_RANK", e.rank, 0, e.world_size - 1, of_world);
+  e.local_world_size = env_int("LOCAL_WORLD_SIZE", e.world_size, 1, e.world_size, of_world);
   e.timeout = std::chrono::seconds(env_int("DMCF_DIST_TIMEOUT", 60, 1, 1 << 24, " seconds"));
   const char* agent = std::getenv("TORCHELASTIC_USE_AGENT_STORE");
   e.agent_store = agent && std::string(agent) == "True";

@@ -19,6 +19,7 @@ struct DistEnv {
   int rank = 0;
   int local_rank = 0;
   int world_size = 1;
+  int local_world_size = 1;  // ranks on this machine (LOCAL_WORLD_SIZE; WORLD_SIZE when unset)
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
   std::chrono::seconds timeout{60};

@@ -13,8 +13,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <sstream>
 #include <stdexcept>
+
+#include <unistd.h>
 
 #include "data/dataset.h"
 #include "data/progress.h"
@@ -138,10 +141,12 @@ int64_t load_checkpoint(const fs::path& path, int world_size, StepModel& model, 
   return load_state(archive, path.string(), world_size, model, optimizer);
 }
 
-// The config text without train.iterations: a resumed run may be given more iterations, nothing else new.
+// The config text without train.iterations and data.cache_mb: a resumed run may be given more iterations and
+// another memory budget (which changes no result), nothing else new.
 std::string without_iterations(const std::string& text) {
   YAML::Node root = YAML::Load(text);
   if (root["train"] && root["train"]["iterations"]) root["train"].remove("iterations");
+  if (root["data"] && root["data"]["cache_mb"]) root["data"].remove("cache_mb");
   YAML::Emitter out;
   out << root;
   return out.c_str();
@@ -149,26 +154,41 @@ std::string without_iterations(const std::string& text) {
 
 // Distances between rollout and ground truth over the first validation_steps frames of the validation
 // trajectories rank, rank + world, ...: {sum, count} (the mean distance is their ratio over all ranks).
-std::vector<double> validate(StepModel& model, const std::vector<scene::Scene>& scenes,
-                             const config::TrainConfig& c, int rank, int world) {
+std::vector<double> validate(StepModel& model, const scene::SceneSource& source, const config::TrainConfig& c,
+                             int rank, int world) {
   at::NoGradGuard no_grad;
   const int h = model.input_frames();
   const c10::Device device = device_of(model);
+  const auto& trajectories = source.trajectories();
   double sum = 0;
   int64_t count = 0;
-  for (std::size_t k = std::size_t(rank); k < scenes.size() && int64_t(k) < c.validation_trajectories;
+  for (std::size_t k = std::size_t(rank); k < trajectories.size() && int64_t(k) < c.validation_trajectories;
        k += std::size_t(world)) {
-    const auto& s = scenes[k];
-    const int64_t t0 = std::max<int64_t>(s.first_frame, h - 1);
-    const int64_t steps = std::min(c.validation_steps, s.frames() - 1 - t0);
-    SceneState st = on_device(s.state(t0, h), device);
+    const int64_t t0 = std::max<int64_t>(trajectories[k].first_frame, h - 1);
+    const int64_t steps = std::min(c.validation_steps, trajectories[k].frames - 1 - t0);
+    if (steps <= 0) continue;
+    const scene::Clip clip = source.clip(k, t0 - h + 1, t0 + steps + 1);
+    const scene::Scene& s = *clip.scene;
+    const int64_t t = t0 - clip.offset;
+    SceneState st = on_device(s.state(t, h), device);
     for (int64_t n = 0; n < steps; ++n) {
       st = scene::advance(st, model.step(st));
-      sum += (st.positions - s.positions[t0 + n + 1].to(device)).norm(2, {1}).mean().item<double>();
+      sum += (st.positions - s.positions[t + n + 1].to(device)).norm(2, {1}).mean().item<double>();
       ++count;
     }
   }
   return {sum, double(count)};
+}
+
+// Where data sets in formats without random access are kept as HDF5 copies (data::hdf5_copy): DMCF_CACHE,
+// else $XDG_CACHE_HOME/dmcf, else ~/.cache/dmcf; in its hdf5/ folder.
+std::string hdf5_cache_root() {
+  fs::path root;
+  if (const char* v = std::getenv("DMCF_CACHE"); v && *v) root = v;
+  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) root = fs::path(x) / "dmcf";
+  else if (const char* h = std::getenv("HOME"); h && *h) root = fs::path(h) / ".cache" / "dmcf";
+  else root = fs::temp_directory_path() / "dmcf-cache";
+  return (root / "hdf5").string();
 }
 
 bool finite_gradients(StepModel& model) {
@@ -205,25 +225,32 @@ int64_t pre_rollout(int64_t w, double threshold, const std::function<double()>& 
   return w;
 }
 
-Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::Scene>& scenes, int64_t wmax, int64_t window,
-                   int input_frames) {
-  const auto lowest = [&](const scene::Scene& s) { return std::max<int64_t>(s.first_frame, input_frames - 1); };
-  std::vector<const scene::Scene*> fit;
-  const scene::Scene* shortest = nullptr;
-  for (const auto& s : scenes) {
-    if (s.frames() - 1 - lowest(s) >= window) fit.push_back(&s);
-    if (!shortest || s.frames() < shortest->frames()) shortest = &s;
+Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::TrajectoryInfo>& trajectories, int64_t wmax,
+                   int64_t window, int input_frames) {
+  using Info = scene::TrajectoryInfo;
+  const auto lowest = [&](const Info& s) { return std::max<int64_t>(s.first_frame, input_frames - 1); };
+  std::vector<std::size_t> fit;
+  const Info* shortest = nullptr;
+  for (std::size_t k = 0; k < trajectories.size(); ++k) {
+    const Info& s = trajectories[k];
+    if (s.frames - 1 - lowest(s) >= window) fit.push_back(k);
+    if (!shortest || s.frames < shortest->frames) shortest = &s;
   }
   if (fit.empty())
     throw std::runtime_error("no training trajectory is long enough for a window of " + std::to_string(window) +
-                             " steps (" + shortest->name + " has " + std::to_string(shortest->frames()) + " frames)");
+                             " steps (" + shortest->name + " has " + std::to_string(shortest->frames) + " frames)");
   Sample s;
-  s.scene = fit[std::uniform_int_distribution<std::size_t>(0, fit.size() - 1)(rng)];
+  s.trajectory = fit[std::uniform_int_distribution<std::size_t>(0, fit.size() - 1)(rng)];
+  const Info& t = trajectories[s.trajectory];
   s.window = window;
-  const int64_t lo = lowest(*s.scene), room = s.scene->frames() - 1 - lo - window;
+  const int64_t lo = lowest(t), room = t.frames - 1 - lo - window;
   s.pre_steps = std::uniform_int_distribution<int64_t>(0, std::min(wmax, room))(rng);
-  s.start = std::uniform_int_distribution<int64_t>(lo, s.scene->frames() - 1 - window - s.pre_steps)(rng);
+  s.start = std::uniform_int_distribution<int64_t>(lo, t.frames - 1 - window - s.pre_steps)(rng);
   return s;
+}
+
+std::pair<int64_t, int64_t> sample_frames(const Sample& s, int input_frames) {
+  return {s.start - input_frames + 1, s.start + s.pre_steps + s.window + 1};
 }
 
 InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, double std, int frames, int64_t n,
@@ -258,16 +285,16 @@ InputNoise draw_noise(std::mt19937_64& rng, config::TrainConfig::Noise kind, dou
 }
 
 std::vector<BatchItem> draw_batch(const config::TrainConfig& c, int64_t iteration,
-                                  const std::vector<scene::Scene>& scenes, const StepModel& model) {
+                                  const std::vector<scene::TrajectoryInfo>& trajectories, const StepModel& model) {
   std::seed_seq seq{static_cast<uint64_t>(c.seed), static_cast<uint64_t>(iteration)};
   std::mt19937_64 rng(seq);
   const auto window = static_cast<int64_t>(c.window.at(iteration)), wmax = static_cast<int64_t>(c.wmax.at(iteration));
   const double noise_std = c.noise_std.value_or(0.05 * model.radius());
   std::vector<BatchItem> batch(static_cast<std::size_t>(c.batch_size));
   for (BatchItem& item : batch) {
-    item.sample = draw_sample(rng, scenes, wmax, window, model.input_frames());
-    item.noise = draw_noise(rng, c.noise, noise_std, model.input_frames(), item.sample.scene->particles(),
-                            item.sample.scene->dim, model.dt());
+    item.sample = draw_sample(rng, trajectories, wmax, window, model.input_frames());
+    const scene::TrajectoryInfo& t = trajectories[item.sample.trajectory];
+    item.noise = draw_noise(rng, c.noise, noise_std, model.input_frames(), t.particles, t.dim, model.dt());
     if (c.rotation_augmentation) {
       const double a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);
       item.rotation = at::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)},
@@ -275,6 +302,50 @@ std::vector<BatchItem> draw_batch(const config::TrainConfig& c, int64_t iteratio
     }
   }
   return batch;
+}
+
+struct BatchLoader::Pending {
+  int64_t iteration;
+  std::future<std::vector<Item>> items;
+};
+
+BatchLoader::BatchLoader(const config::TrainConfig& c, const scene::SceneSource& source, const StepModel& model,
+                         int rank, int world)
+    : c_(c), source_(source), model_(model), rank_(rank), world_(world) {}
+
+BatchLoader::~BatchLoader() {
+  if (pending_) pending_->items.wait();
+}
+
+std::vector<BatchLoader::Item> BatchLoader::load(int64_t iteration) const {
+  std::vector<BatchItem> batch = draw_batch(c_, iteration, source_.trajectories(), model_);
+  std::vector<Item> items;
+  for (std::size_t b = std::size_t(rank_); b < batch.size(); b += std::size_t(world_)) {
+    Item x{std::move(batch[b]), {}};
+    Sample& s = x.item.sample;
+    const auto [first, end] = sample_frames(s, model_.input_frames());
+    x.clip = source_.clip(s.trajectory, first, end);
+    s.scene = x.clip.scene.get();
+    s.start -= x.clip.offset;
+    items.push_back(std::move(x));
+  }
+  return items;
+}
+
+std::vector<BatchLoader::Item> BatchLoader::take(int64_t iteration, int64_t last) {
+  std::unique_ptr<Pending> ready = std::move(pending_);
+  std::vector<Item> items = ready && ready->iteration == iteration ? ready->items.get() : load(iteration);
+  if (iteration + 1 < last)
+    pending_ = std::make_unique<Pending>(
+        Pending{iteration + 1, std::async(std::launch::async, [this, next = iteration + 1] { return load(next); })});
+  return items;
+}
+
+std::shared_ptr<scene::FrameCache> frame_cache(const config::DataConfig& d, int local_ranks) {
+  if (d.cache_mb == config::DataConfig::kCacheAll) return nullptr;
+  const uint64_t memory = uint64_t(sysconf(_SC_PHYS_PAGES)) * uint64_t(sysconf(_SC_PAGE_SIZE));
+  const uint64_t machine = d.cache_mb ? uint64_t(*d.cache_mb) << 20 : memory / 4;
+  return std::make_shared<scene::FrameCache>(machine / uint64_t(std::max(1, local_ranks)));
 }
 
 void add_noise(SceneState& state, const InputNoise& noise) {
@@ -357,14 +428,41 @@ int train(const config::Config& given, const RunOptions& run) {
   const ModelPtr model = build_model(config);
   model->to(run.device);
   const scene::SceneOptions scene_options{config.data.gravity, model->dim()};
-  const std::vector<scene::Scene> scenes =
-      scene::load_split(ds, config.data.train_split, scene_options, config.data.train_fraction);
-  std::vector<scene::Scene> valid;
+  // Frames on demand need random access: data in other formats is converted to HDF5 once (by rank 0 first, so
+  // that the other ranks on its machine find the copy made).
+  const std::shared_ptr<scene::FrameCache> cache = frame_cache(config.data, run.dist.local_world_size);
+  data::DataSet frames_ds = ds;
+  if (cache && ds.format != data::Format::hdf5) {
+    const auto copy = [&] {
+      if (lead)
+        std::fprintf(stderr, "dmcf train: %s is %s data: reading its frames on demand from an HDF5 copy in %s\n",
+                     ds.path.c_str(), data::format_name(ds.format), hdf5_cache_root().c_str());
+      frames_ds = data::hdf5_copy(ds, hdf5_cache_root());
+    };
+    if (!dist) {
+      copy();
+    } else if (lead) {
+      try {
+        copy();
+      } catch (const std::exception& e) {
+        dist->publish("data", false, e.what());
+        throw;
+      }
+      dist->publish("data", true, "");
+    } else {
+      dist->receive("data");
+      copy();
+    }
+  }
+  const auto source = scene::open_source(frames_ds, config.data.train_split, scene_options,
+                                         config.data.train_fraction, cache);
+  std::unique_ptr<scene::SceneSource> valid;
   const bool has_valid = std::any_of(ds.splits.begin(), ds.splits.end(),
                                      [&](const auto& s) { return s.name == config.data.valid_split; });
-  if (c.validate_every > 0 && has_valid) valid = scene::load_split(ds, config.data.valid_split, scene_options);
+  if (c.validate_every > 0 && has_valid)
+    valid = scene::open_source(frames_ds, config.data.valid_split, scene_options, 1.0, cache);
 
-  for (const auto& s : scenes) scene::check_compatible(*model, s, config.file);
+  for (const auto& s : source->trajectories()) scene::check_compatible(*model, s, config.file);
   if (c.rotation_augmentation && model->dim() != 3)
     throw std::runtime_error(config.file + ": train.rotation_augmentation rotates about the y axis: it needs 3D data");
   torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(c.lr.at(0)).eps(c.adam_eps));
@@ -379,7 +477,7 @@ int train(const config::Config& given, const RunOptions& run) {
       if (existing.empty()) throw std::runtime_error(out.string() + ": --resume: no checkpoints to resume from");
       if (without_iterations(read_text(out / "config.yaml")) != without_iterations(config.text))
         throw std::runtime_error(out.string() + "/config.yaml: --resume: the run was started with another config "
-                                 "(only train.iterations may change)");
+                                 "(only train.iterations and data.cache_mb may change)");
       start = load_checkpoint(existing.back(), world, *model, optimizer);
     } else if (!existing.empty()) {
       throw std::runtime_error(out.string() + ": holds checkpoints of an earlier run: pass --resume, or another --out");
@@ -429,6 +527,7 @@ int train(const config::Config& given, const RunOptions& run) {
     std::fprintf(stderr, "%s\n", line.c_str());
   };
   char buf[256];
+  BatchLoader loader(c, *source, *model, rank, world);
   for (int64_t it = start; it < c.iterations; ++it) {
     const auto t0 = std::chrono::steady_clock::now();
     const double lr = c.lr.at(it);
@@ -436,12 +535,12 @@ int train(const config::Config& given, const RunOptions& run) {
     const std::vector<double> weights = c.step_weights(it);
     const auto wmax = static_cast<int64_t>(c.wmax.at(it));
     // Every rank draws the whole global batch (so the random stream is the same) and computes its own share.
-    const std::vector<BatchItem> batch = draw_batch(c, it, scenes, *model);
+    const std::vector<BatchLoader::Item> batch = loader.take(it, c.iterations);
 
     optimizer.zero_grad();
     double loss = 0, pre_steps = 0;
-    for (std::size_t b = std::size_t(rank); b < batch.size(); b += std::size_t(world)) {
-      const WindowLoss wl = window_loss(*model, batch[b].sample, weights, batch[b].noise, c, batch[b].rotation);
+    for (const BatchLoader::Item& b : batch) {
+      const WindowLoss wl = window_loss(*model, b.item.sample, weights, b.item.noise, c, b.item.rotation);
       (wl.loss / double(c.batch_size)).backward();
       loss += wl.loss.item<double>() / double(c.batch_size);
       pre_steps += double(wl.pre_steps) / double(c.batch_size);
@@ -473,8 +572,8 @@ int train(const config::Config& given, const RunOptions& run) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     double valid_distance = NAN;
-    if (!valid.empty() && (done % c.validate_every == 0 || done == c.iterations)) {
-      std::vector<double> v = validate(*model, valid, c, rank, world);
+    if (valid && (done % c.validate_every == 0 || done == c.iterations)) {
+      std::vector<double> v = validate(*model, *valid, c, rank, world);
       if (dist) dist->sum(v);
       if (v[1] > 0) valid_distance = v[0] / v[1];
     }
@@ -507,6 +606,13 @@ int train(const config::Config& given, const RunOptions& run) {
     }
   }
   if (!lead) return 0;
+  if (cache) {
+    const scene::FrameCache::Stats st = cache->stats();
+    std::snprintf(buf, sizeof buf, "dmcf train: frame cache: %.1f MB held of %.1f MB; %llu of %llu frames found there",
+                  double(st.bytes) / (1 << 20), double(cache->budget()) / (1 << 20),
+                  static_cast<unsigned long long>(st.hits), static_cast<unsigned long long>(st.hits + st.misses));
+    log(buf);
+  }
   bar.finish();
   save_model((out / "model").string(), config, *model);
   std::printf("trained %lld iterations; wrote %s\n", static_cast<long long>(c.iterations), (out / "model").c_str());

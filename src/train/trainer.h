@@ -16,6 +16,7 @@
 #include "data/dataset.h"
 #include "models/step_model.h"
 #include "scene/scene.h"
+#include "scene/source.h"
 #include "train/distributed.h"
 
 namespace dmcf::train {
@@ -33,18 +34,23 @@ double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r
 // returns the steps taken (the state is kept as it is then).
 int64_t pre_rollout(int64_t w, double threshold, const std::function<double()>& step);
 
-// One training sample: a scene, the frame the model starts from, the pre-rollout bound W and the window.
+// One training sample: a trajectory, the frame the model starts from, the pre-rollout bound W and the window.
+// draw_sample picks the trajectory and its frames; `scene` is then the clip read for it, and `start` counts
+// from the clip's first frame.
 struct Sample {
   const scene::Scene* scene = nullptr;
   int64_t start = 0;       // ground-truth frame the (pre-)rollout starts from
   int64_t pre_steps = 0;   // W ~ U{0..Wmax}, shortened to fit the scene
   int64_t window = 1;
+  std::size_t trajectory = 0;
 };
 
-// Draws a sample so that start + pre_steps + window fits the scene's frames. Throws when no scene is long
-// enough for the window (naming the shortest).
-Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::Scene>& scenes, int64_t wmax, int64_t window,
-                   int input_frames);
+// Draws a sample so that start + pre_steps + window fits the trajectory's frames (scene unset). Throws when no
+// trajectory is long enough for the window (naming the shortest).
+Sample draw_sample(std::mt19937_64& rng, const std::vector<scene::TrajectoryInfo>& trajectories, int64_t wmax,
+                   int64_t window, int input_frames);
+// The frames [first, end) a sample reads for a model with `input_frames` input frames.
+std::pair<int64_t, int64_t> sample_frames(const Sample& s, int input_frames);
 
 struct WindowLoss {
   at::Tensor loss;          // sum_n weights[n] * L_n, differentiable
@@ -71,9 +77,36 @@ struct BatchItem {
 };
 // The global batch of `iteration` (batch_size samples for the iteration's window and Wmax, noise_std or 0.05 *
 // the model's radius), drawn from a generator seeded by (seed, iteration): every rank and a resumed run draw
-// the same batch.
+// the same batch, whatever reads the frames.
 std::vector<BatchItem> draw_batch(const config::TrainConfig& c, int64_t iteration,
-                                  const std::vector<scene::Scene>& scenes, const StepModel& model);
+                                  const std::vector<scene::TrajectoryInfo>& trajectories, const StepModel& model);
+
+// The samples rank, rank + world, ... of each iteration's batch with their clips read, the next iteration's read
+// on a background thread while the current one computes.
+class BatchLoader {
+ public:
+  struct Item {
+    BatchItem item;  // item.sample.scene points into clip
+    scene::Clip clip;
+  };
+  BatchLoader(const config::TrainConfig& c, const scene::SceneSource& source, const StepModel& model, int rank,
+              int world);
+  ~BatchLoader();
+  // This rank's share of the batch of `iteration`; then starts reading that of iteration + 1 (below `last`).
+  std::vector<Item> take(int64_t iteration, int64_t last);
+
+ private:
+  std::vector<Item> load(int64_t iteration) const;
+  const config::TrainConfig& c_;
+  const scene::SceneSource& source_;
+  const StepModel& model_;
+  int rank_, world_;
+  struct Pending;
+  std::unique_ptr<Pending> pending_;
+};
+
+// The frame budget of one process (data.cache_mb of the machine shared by `local_ranks`): null for "all".
+std::shared_ptr<scene::FrameCache> frame_cache(const config::DataConfig& d, int local_ranks);
 // Adds the noise to a state read with `frames` input frames (positions, `previous`, velocities).
 void add_noise(SceneState& state, const InputNoise& noise);
 
@@ -92,7 +125,8 @@ struct RunOptions {
 };
 
 // Trains as the config says into `run.out`; checkpoints and the model file are read onto run.device whatever
-// device wrote them. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
+// device wrote them. The samples' frames are read on demand within data.cache_mb (frame_cache, open_source;
+// other formats than HDF5 through data::hdf5_copy), the next iteration's while the current one computes. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
 // gradient (the last good checkpoint is kept); 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
 // With run.dist.world_size W > 1 every rank draws the same global batch and computes samples rank, rank + W, ...;
 // the gradients are summed across ranks (each sample's loss is already divided by the global batch size), so

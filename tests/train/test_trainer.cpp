@@ -193,32 +193,32 @@ TEST_CASE("input noise: DMCF jitter on the first frame, GNS random walk on the v
 }
 
 TEST_CASE("draw_sample: starts, pre-rollouts and windows fit the scene, and every admissible one is drawn", "[train]") {
-  // Scenes of 6, 9 and 12 frames with velocities from frame 1; window 3, Wmax 4, one input frame.
-  std::vector<dmcf::scene::Scene> scenes(3);
+  // Trajectories of 6, 9 and 12 frames with velocities from frame 1; window 3, Wmax 4, one input frame.
+  std::vector<dmcf::scene::TrajectoryInfo> scenes(3);
   for (std::size_t k = 0; k < scenes.size(); ++k) {
     scenes[k].name = "s" + std::to_string(k);
-    scenes[k].positions = at::zeros({int64_t(6 + 3 * k), 2, 2});
+    scenes[k].frames = int64_t(6 + 3 * k);
     scenes[k].first_frame = 1;
   }
   std::mt19937_64 rng(11);
   std::map<std::tuple<std::string, int64_t, int64_t>, int> seen;
   for (int k = 0; k < 6000; ++k) {
     const dmcf::train::Sample s = dmcf::train::draw_sample(rng, scenes, 4, 3, 1);
-    REQUIRE(s.scene);
+    REQUIRE(s.trajectory < scenes.size());
     CHECK(s.window == 3);
     CHECK(s.start >= 1);  // the first frame with a velocity
     CHECK(s.pre_steps >= 0);
     CHECK(s.pre_steps <= 4);
     // The last target, frame start + pre_steps + window, is a frame of the scene.
-    CHECK(s.start + s.pre_steps + s.window <= s.scene->frames() - 1);
-    ++seen[{s.scene->name, s.start, s.pre_steps}];
+    CHECK(s.start + s.pre_steps + s.window <= scenes[s.trajectory].frames - 1);
+    ++seen[{scenes[s.trajectory].name, s.start, s.pre_steps}];
   }
   // Every admissible (start, W) of every scene is drawn: W <= min(Wmax, frames - 1 - 1 - window), start from 1
   // to frames - 1 - window - W (6 frames: W in 0..1; 9: 0..4; 12: 0..4).
   int admissible = 0;
   for (const auto& sc : scenes)
-    for (int64_t w = 0; w <= std::min<int64_t>(4, sc.frames() - 2 - 3); ++w)
-      for (int64_t t = 1; t <= sc.frames() - 1 - 3 - w; ++t, ++admissible) {
+    for (int64_t w = 0; w <= std::min<int64_t>(4, sc.frames - 2 - 3); ++w)
+      for (int64_t t = 1; t <= sc.frames - 1 - 3 - w; ++t, ++admissible) {
         INFO(sc.name << " start " << t << " W " << w);
         CHECK(seen.count({sc.name, t, w}) == 1);
       }
@@ -233,7 +233,7 @@ TEST_CASE("draw_sample: starts, pre-rollouts and windows fit the scene, and ever
   CHECK(std::abs(w0 - w4) < 0.25 * (w0 + w4) / 2);
 
   // A window that fills a scene exactly (frames 1..5 of 6 as 1 start + 4 targets) is drawn; one step more is not.
-  const std::vector<dmcf::scene::Scene> shortest = {scenes[0]};
+  const std::vector<dmcf::scene::TrajectoryInfo> shortest = {scenes[0]};
   const auto only = dmcf::train::draw_sample(rng, shortest, 4, 4, 1);
   CHECK(only.start == 1);
   CHECK(only.pre_steps == 0);
@@ -433,7 +433,10 @@ TEST_CASE("dmcf train: metrics.csv follows every schedule iteration by iteration
   const dmcf::data::DataSet ds = dmcf::data::open_dataset(tiny_data());
   torch::manual_seed(uint64_t(config.train.seed));
   const dmcf::ModelPtr model = dmcf::build_model(config);
+  // The run read its frames from disk on demand; the replay reads the whole split into memory.
   const auto scenes = dmcf::scene::load_split(ds, config.data.train_split, {config.data.gravity, model->dim()});
+  std::vector<dmcf::scene::TrajectoryInfo> trajectories;
+  for (const auto& s : scenes) trajectories.push_back(dmcf::scene::info_of(s));
   torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(1).eps(config.train.adam_eps));
   const auto checkpoint = [&](std::size_t done) {
     char name[32];
@@ -444,11 +447,12 @@ TEST_CASE("dmcf train: metrics.csv follows every schedule iteration by iteration
   for (std::size_t it = 0; it < table.size(); ++it) {
     INFO("iteration " << it);
     if (it > 0) load_checkpoint(checkpoint(it), *model, &optimizer);
-    const auto batch = dmcf::train::draw_batch(config.train, int64_t(it), scenes, *model);
+    auto batch = dmcf::train::draw_batch(config.train, int64_t(it), trajectories, *model);
     REQUIRE(batch.size() == 2);
     optimizer.zero_grad();
     double loss = 0, pre = 0;
-    for (const auto& item : batch) {
+    for (auto& item : batch) {
+      item.sample.scene = &scenes[item.sample.trajectory];
       CHECK(item.sample.window == int64_t(table[it].weights.size()));
       CHECK(item.sample.pre_steps <= table[it].wmax);
       const auto wl = dmcf::train::window_loss(*model, item.sample, table[it].weights, item.noise, config.train,
@@ -493,7 +497,9 @@ TEST_CASE("dmcf train --resume continues bit-exactly", "[train]") {
   const auto other = run_dmcf("train --out " + parts.string() + common + " --resume --set train.lr=0.5");
   CHECK(other.first == 1);
   CHECK_THAT(other.second, Catch::Contains("another config"));
-  REQUIRE(run_dmcf("train --out " + parts.string() + common + " --resume").first == 0);
+  // The rest read from memory (data.cache_mb may change on resume): the sample order depends on the seed and the
+  // iteration only.
+  REQUIRE(run_dmcf("train --out " + parts.string() + common + " --resume --set data.cache_mb=all").first == 0);
   const auto a = dmcf::load_model((whole / "model").string()), b = dmcf::load_model((parts / "model").string());
   for (const auto& p : a.model->named_parameters()) {
     INFO(p.key());
