@@ -424,6 +424,21 @@ int train(const config::Config& given, const RunOptions& run) {
   const std::unique_ptr<ProcessGroup> dist = world > 1 ? std::make_unique<ProcessGroup>(run.dist, run.device) : nullptr;
   const int rank = dist ? dist->rank() : 0;
   const bool lead = rank == 0;  // the only rank that writes into the run directory and logs
+  // Runs `work` on rank 0 and hands its result (or its error, which they then throw) to the other ranks, which
+  // wait for it and return it; one process just runs it.
+  const auto lead_first = [&](const std::string& key, const std::function<std::string()>& work) {
+    if (!lead) return dist->receive(key);
+    if (!dist) return work();
+    std::string result;
+    try {
+      result = work();
+    } catch (const std::exception& e) {
+      dist->publish(key, false, e.what());
+      throw;
+    }
+    dist->publish(key, true, result);
+    return result;
+  };
   torch::manual_seed(static_cast<uint64_t>(c.seed));
   const ModelPtr model = build_model(config);
   model->to(run.device);
@@ -439,20 +454,11 @@ int train(const config::Config& given, const RunOptions& run) {
                      ds.path.c_str(), data::format_name(ds.format), hdf5_cache_root().c_str());
       frames_ds = data::hdf5_copy(ds, hdf5_cache_root());
     };
-    if (!dist) {
+    lead_first("data", [&] {
       copy();
-    } else if (lead) {
-      try {
-        copy();
-      } catch (const std::exception& e) {
-        dist->publish("data", false, e.what());
-        throw;
-      }
-      dist->publish("data", true, "");
-    } else {
-      dist->receive("data");
-      copy();
-    }
+      return std::string();
+    });
+    if (!lead) copy();
   }
   const auto source = scene::open_source(frames_ds, config.data.train_split, scene_options,
                                          config.data.train_fraction, cache);
@@ -497,23 +503,16 @@ int train(const config::Config& given, const RunOptions& run) {
     write_text(out / "metrics.csv", kept);
     csv.open(out / "metrics.csv", std::ios::app);
   };
-  if (!dist) {
+  // Rank 0 hands every rank its start state (fresh or resumed): the others need no access to the run directory.
+  const std::string start_state = lead_first("start", [&] {
     open_run();
-  } else if (lead) {
-    // Rank 0 hands every rank its start state (fresh or resumed): the others need no access to the run directory.
-    try {
-      open_run();
-    } catch (const std::exception& e) {
-      dist->publish("start", false, e.what());
-      throw;
-    }
     std::ostringstream bytes;
-    state_archive(start, world, *model, optimizer).save_to(bytes);
-    dist->publish("start", true, bytes.str());
-  } else {
-    const std::string bytes = dist->receive("start");
+    if (dist) state_archive(start, world, *model, optimizer).save_to(bytes);
+    return bytes.str();
+  });
+  if (!lead) {
     torch::serialize::InputArchive archive;
-    archive.load_from(bytes.data(), bytes.size(), run.device);
+    archive.load_from(start_state.data(), start_state.size(), run.device);
     start = load_state(archive, "rank 0's start state", world, *model, optimizer);
   }
 
