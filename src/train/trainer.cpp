@@ -452,7 +452,11 @@ int train(const config::Config& given, const RunOptions& run) {
       if (lead)
         std::fprintf(stderr, "dmcf train: %s is %s data: reading its frames on demand from an HDF5 copy in %s\n",
                      ds.path.c_str(), data::format_name(ds.format), hdf5_cache_root().c_str());
-      frames_ds = data::hdf5_copy(ds, hdf5_cache_root());
+      data::Progress bar(run.progress && lead);
+      frames_ds = data::hdf5_copy(ds, hdf5_cache_root(), [&](const std::string& split, uint64_t done, uint64_t total) {
+        bar.update("to HDF5: " + split, done, total);
+      });
+      bar.finish();
     };
     lead_first("data", [&] {
       copy();

@@ -430,3 +430,27 @@ TEST_CASE("dmcf train: a data file that changes during training stops the run wi
   fs::remove_all(run);
   fs::remove(cfg);
 }
+
+TEST_CASE("dmcf train on GNS data trains from an HDF5 copy in DMCF_CACHE, made once", "[train][data]") {
+  const fs::path gns = temp("gns-train"), cache = temp("gns-cache"), run = temp("run-gns");
+  const RemoveAtExit cleanup{gns}, cache_cleanup{cache}, run_cleanup{run};
+  fs::remove_all(gns);
+  dmcf::data::convert_dataset(dmcf::data::open_dataset(tiny_data()), gns.string(), dmcf::data::Format::gns, {},
+                              gns_losses());
+  const fs::path cfg = write_config("gns-train.yaml", "  iterations: 2\n  window: [1]\n  window_boundaries: []\n"
+                                                      "  wmax: [0]\n  wmax_boundaries: []\n  validate_every: 1\n");
+  const std::string train = "DMCF_CACHE=" + cache.string() + " " + DMCF_BINARY + " train --config " + cfg.string() +
+                            " --data " + gns.string() + " --threads 1 --overwrite --out " + run.string();
+  const auto first = run_command(train);
+  INFO(first.second);
+  REQUIRE(first.first == 0);
+  CHECK_THAT(first.second, Catch::Contains(gns.string() + " is gns data: reading its frames on demand from an HDF5 "
+                                           "copy in " + (cache / "hdf5").string()));
+  std::vector<fs::path> copies;
+  for (const auto& e : fs::directory_iterator(cache / "hdf5")) copies.push_back(e.path());
+  REQUIRE(copies.size() == 1);
+  const auto made = fs::last_write_time(copies[0] / "source.json");
+  REQUIRE(run_command(train).first == 0);
+  CHECK(fs::last_write_time(copies[0] / "source.json") == made);
+  fs::remove(cfg);
+}
