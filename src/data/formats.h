@@ -71,7 +71,6 @@ class Hdf5Frames {
   Hdf5Frames(const Hdf5Frames&) = delete;
   Hdf5Frames& operator=(const Hdf5Frames&) = delete;
   std::size_t size() const;
-  const std::string& file() const;
   // Trajectory k as hdf5_reader gives it with bulk = false (no position or velocity).
   const Trajectory& header(std::size_t k) const;
   // Frames per chunk of trajectory k's positions (1 when they are not chunked): a read decodes whole chunks.

@@ -325,7 +325,6 @@ Hdf5Frames::~Hdf5Frames() {
 std::size_t Hdf5Frames::size() const { return impl_->headers.size(); }
 const Trajectory& Hdf5Frames::header(std::size_t k) const { return impl_->headers.at(k); }
 std::int64_t Hdf5Frames::chunk_frames(std::size_t k) const { return impl_->chunk_frames.at(k); }
-const std::string& Hdf5Frames::file() const { return impl_->file; }
 
 void Hdf5Frames::read(std::size_t k, std::int64_t first, std::int64_t count, Trajectory& out) const {
   const Impl& m = *impl_;

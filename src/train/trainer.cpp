@@ -448,12 +448,13 @@ int train(const config::Config& given, const RunOptions& run) {
   const std::shared_ptr<scene::FrameCache> cache = frame_cache(config.data, run.dist.local_world_size);
   data::DataSet frames_ds = ds;
   if (cache && ds.format != data::Format::hdf5) {
+    const std::string root = hdf5_cache_root();
     const auto copy = [&] {
       if (lead)
         std::fprintf(stderr, "dmcf train: %s is %s data: reading its frames on demand from an HDF5 copy in %s\n",
-                     ds.path.c_str(), data::format_name(ds.format), hdf5_cache_root().c_str());
+                     ds.path.c_str(), data::format_name(ds.format), root.c_str());
       data::Progress bar(run.progress && lead);
-      frames_ds = data::hdf5_copy(ds, hdf5_cache_root(), [&](const std::string& split, uint64_t done, uint64_t total) {
+      frames_ds = data::hdf5_copy(ds, root, [&](const std::string& split, uint64_t done, uint64_t total) {
         bar.update("to HDF5: " + split, done, total);
       });
       bar.finish();
