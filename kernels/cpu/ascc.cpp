@@ -2,30 +2,24 @@
 // antisymmetric convolution is one pass of the conv engine, not two convolutions.
 #include <torch/library.h>
 
+#include "conv_inputs.h"
 #include "cpu/conv_common.h"
 
 namespace dmcf::cpu {
 namespace {
 
-struct AsccInputs {
-  at::Tensor filters, positions, extents, features, index, importance, splits;
-  AsccInputs(const at::Tensor& f, const at::Tensor& p, const at::Tensor& ex, const at::Tensor& feat,
-             const at::Tensor& idx, const at::Tensor& imp, const at::Tensor& sp)
-      : filters(f.contiguous()), positions(p.contiguous()), extents(ex.contiguous()), features(feat.contiguous()),
-        index(idx.contiguous()), importance(imp.contiguous()), splits(sp.contiguous()) {}
+// The engine's view of the inputs (conv_inputs.h), whose tensors keep its memory alive.
+template <typename Index>
+EdgeList<Index> edge_list(const AsccInputs& in) {
+  return {in.positions.size(0), in.splits.data_ptr<int64_t>(), in.index.data_ptr<Index>(), nullptr};
+}
 
-  template <typename Index>
-  EdgeList<Index> list() const {
-    return {positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(), nullptr};
-  }
-
-  template <typename T, typename Index>
-  EdgeCorners<T> corners(const FilterGeometry<T>& g) const {
-    return compute_corners<T, Index>(g, positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(),
-                                     positions.data_ptr<T>(), positions.data_ptr<T>(), make_extents<T>(extents),
-                                     data_or_null<T>(importance), nullptr, false);
-  }
-};
+template <typename T, typename Index>
+EdgeCorners<T> edge_corners(const AsccInputs& in, const FilterGeometry<T>& g) {
+  return compute_corners<T, Index>(g, in.positions.size(0), in.splits.data_ptr<int64_t>(), in.index.data_ptr<Index>(),
+                                   in.positions.data_ptr<T>(), in.positions.data_ptr<T>(), make_extents<T>(in.extents),
+                                   data_or_null<T>(in.importance), nullptr, false);
+}
 
 at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
                     const at::Tensor& features, const at::Tensor& neighbors_index,
@@ -46,7 +40,7 @@ at::Tensor ascc_cpu(const at::Tensor& filters, const at::Tensor& positions, cons
       using Index = decltype(tag);
       const T* f = in.features.data_ptr<T>();
       const EdgeFeatures<T> pair{FeatureMode::Sum, f, f, static_cast<int>(s.cin), s.num_inp};
-      apply(in.list<Index>(), in.corners<T, Index>(g), pair, g.num_cells(), in.filters.data_ptr<T>(),
+      apply(edge_list<Index>(in), edge_corners<T, Index>(in, g), pair, g.num_cells(), in.filters.data_ptr<T>(),
             static_cast<int>(s.cout), out.data_ptr<T>(), Write::Set, bf16_products().load());
     });
   });
@@ -75,8 +69,8 @@ std::tuple<at::Tensor, at::Tensor> ascc_backward_cpu(
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, at::Tensor());
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
-      const auto list = in.list<Index>();
-      const auto corners = in.corners<T, Index>(g);
+      const auto list = edge_list<Index>(in);
+      const auto corners = edge_corners<T, Index>(in, g);
       const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout), cells = g.num_cells();
       if (need_features_grad) {
         // d out_i / d f_i sums the row's own edges; d out_i / d f_j is the transposed pass over inverted lists.

@@ -1,6 +1,7 @@
 // CPU kernels of dmcf::cconv, dmcf::cconv_backward and dmcf::conv_corners: validation, then the conv engine.
 #include <torch/library.h>
 
+#include "conv_inputs.h"
 #include "cpu/conv_common.h"
 
 namespace dmcf::cpu {
@@ -8,32 +9,23 @@ namespace {
 
 constexpr const char* kOp = "dmcf::cconv";
 
-// Contiguous inputs plus the engine's view of them; the tensors keep the views' memory alive.
-struct CConvInputs {
-  at::Tensor filters, out_positions, extents, inp_positions, inp_features, inp_importance, index, importance, splits;
-  CConvInputs(const at::Tensor& f, const at::Tensor& op, const at::Tensor& ex, const at::Tensor& ip,
-              const at::Tensor& feat, const at::Tensor& iimp, const at::Tensor& idx, const at::Tensor& nimp,
-              const at::Tensor& sp)
-      : filters(f.contiguous()), out_positions(op.contiguous()), extents(ex.contiguous()),
-        inp_positions(ip.contiguous()), inp_features(feat.contiguous()), inp_importance(iimp.contiguous()),
-        index(idx.contiguous()), importance(nimp.contiguous()), splits(sp.contiguous()) {}
+// The engine's view of the inputs (conv_inputs.h), whose tensors keep its memory alive.
+template <typename Index>
+EdgeList<Index> edge_list(const CConvInputs& in) {
+  return {in.out_positions.size(0), in.splits.data_ptr<int64_t>(), in.index.data_ptr<Index>(), nullptr};
+}
 
-  template <typename Index>
-  EdgeList<Index> list() const {
-    return {out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(), nullptr};
-  }
-
-  // The given corners (checked by check_given_corners) or, without them, computed here.
-  template <typename T, typename Index>
-  EdgeCorners<T> corners(const FilterGeometry<T>& g, bool normalize, const c10::optional<at::Tensor>& cells,
-                         const c10::optional<at::Tensor>& weights) const {
-    if (cells)
-      return given_corners<T>(g.num_corners(), index.size(0), cells->data_ptr<int32_t>(), weights->data_ptr<T>());
-    return compute_corners<T, Index>(g, out_positions.size(0), splits.data_ptr<int64_t>(), index.data_ptr<Index>(),
-                                     out_positions.data_ptr<T>(), inp_positions.data_ptr<T>(), make_extents<T>(extents),
-                                     data_or_null<T>(importance), data_or_null<T>(inp_importance), normalize);
-  }
-};
+// The given corners (checked by check_given_corners) or, without them, computed here.
+template <typename T, typename Index>
+EdgeCorners<T> edge_corners(const CConvInputs& in, const FilterGeometry<T>& g, bool normalize,
+                            const c10::optional<at::Tensor>& cells, const c10::optional<at::Tensor>& weights) {
+  if (cells)
+    return given_corners<T>(g.num_corners(), in.index.size(0), cells->data_ptr<int32_t>(), weights->data_ptr<T>());
+  return compute_corners<T, Index>(g, in.out_positions.size(0), in.splits.data_ptr<int64_t>(),
+                                   in.index.data_ptr<Index>(), in.out_positions.data_ptr<T>(),
+                                   in.inp_positions.data_ptr<T>(), make_extents<T>(in.extents),
+                                   data_or_null<T>(in.importance), data_or_null<T>(in.inp_importance), normalize);
+}
 
 // Contiguous copies of given corners (or none).
 c10::optional<at::Tensor> contiguous(const c10::optional<at::Tensor>& t) {
@@ -74,11 +66,11 @@ at::Tensor cconv_cpu(const at::Tensor& filters, const at::Tensor& out_positions,
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
-      const auto corners = in.corners<T, Index>(g, normalize, cells, weights);
+      const auto corners = edge_corners<T, Index>(in, g, normalize, cells, weights);
       const EdgeFeatures<T> f{FeatureMode::Source, in.inp_features.data_ptr<T>(), nullptr, static_cast<int>(s.cin),
                               s.num_inp};
       try {
-        apply(in.list<Index>(), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
+        apply(edge_list<Index>(in), corners, f, g.num_cells(), in.filters.data_ptr<T>(), static_cast<int>(s.cout),
               out.data_ptr<T>(), Write::Set, bf16_products().load(), values == Values::LeftToKernel);
       } catch (const ValuesOutOfRange& e) {
         check(Values::Read);  // throws, naming the argument
@@ -117,8 +109,8 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cpu(
     const auto g = make_geometry<T>(filters, align_corners, mapping, interp, offset);
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
-      const auto list = in.list<Index>();
-      const auto corners = in.corners<T, Index>(g, normalize, cells, weights);
+      const auto list = edge_list<Index>(in);
+      const auto corners = edge_corners<T, Index>(in, g, normalize, cells, weights);
       const int cin = static_cast<int>(s.cin), cout = static_cast<int>(s.cout), cells = g.num_cells();
       // Many rows reading few sources (a coarse-to-fine convolution): group the filter gradient by source.
       const bool by_source = need_filters_grad && reads_few_sources(corners, list.rows, s.num_inp, cells);

@@ -3,34 +3,28 @@
 #include <torch/library.h>
 
 #include "checks.h"
+#include "conv_inputs.h"
 #include "cuda/adapter_common.h"
 
 namespace dmcf::cuda {
 namespace {
 
-struct AsccInputs {
-  at::Tensor filters, positions, extents, features, index, importance, splits;
-  AsccInputs(const at::Tensor& f, const at::Tensor& p, const at::Tensor& ex, const at::Tensor& feat,
-             const at::Tensor& idx, const at::Tensor& imp, const at::Tensor& sp)
-      : filters(f.contiguous()), positions(p.contiguous()), extents(ex.contiguous()), features(feat.contiguous()),
-        index(idx.contiguous()), importance(imp.contiguous()), splits(sp.contiguous()) {}
-
-  template <typename T, typename Index>
-  ConvArgs<T, Index> args(const ConvSizes& s, const impl::FilterGeometry<T>& g) const {
-    ConvArgs<T, Index> a;
-    a.geometry = g;
-    a.num_out = a.num_inp = s.num_out;
-    a.num_edges = s.num_edges;
-    a.cin = static_cast<int>(s.cin);
-    a.cout = static_cast<int>(s.cout);
-    a.splits = splits.data_ptr<int64_t>();
-    a.index = index.data_ptr<Index>();
-    a.out_positions = a.inp_positions = positions.data_ptr<T>();
-    a.extents = make_extents<T>(extents);
-    a.edge_importance = data_or_null<T>(importance);
-    return a;
-  }
-};
+// The launch arguments of the inputs (conv_inputs.h), whose tensors keep their memory alive.
+template <typename T, typename Index>
+ConvArgs<T, Index> launch_args(const AsccInputs& in, const ConvSizes& s, const impl::FilterGeometry<T>& g) {
+  ConvArgs<T, Index> a;
+  a.geometry = g;
+  a.num_out = a.num_inp = s.num_out;
+  a.num_edges = s.num_edges;
+  a.cin = static_cast<int>(s.cin);
+  a.cout = static_cast<int>(s.cout);
+  a.splits = in.splits.data_ptr<int64_t>();
+  a.index = in.index.data_ptr<Index>();
+  a.out_positions = a.inp_positions = in.positions.data_ptr<T>();
+  a.extents = make_extents<T>(in.extents);
+  a.edge_importance = data_or_null<T>(in.importance);
+  return a;
+}
 
 at::Tensor ascc_cuda(const at::Tensor& filters, const at::Tensor& positions, const at::Tensor& extents,
                      const at::Tensor& features, const at::Tensor& neighbors_index,
@@ -50,7 +44,7 @@ at::Tensor ascc_cuda(const at::Tensor& filters, const at::Tensor& positions, con
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       run_on_device(op, filters, [&](const Context& ctx) {
-        ascc_forward<T, Index>(in.args<T, Index>(s, g), in.features.data_ptr<T>(), in.filters.data_ptr<T>(),
+        ascc_forward<T, Index>(launch_args<T, Index>(in, s, g), in.features.data_ptr<T>(), in.filters.data_ptr<T>(),
                                out.data_ptr<T>(), ctx);
       });
     });
@@ -82,7 +76,7 @@ std::tuple<at::Tensor, at::Tensor> ascc_backward_cuda(
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       run_on_device(op, filters, [&](const Context& ctx) {
-        ascc_backward<T, Index>(in.args<T, Index>(s, g), in.features.data_ptr<T>(),
+        ascc_backward<T, Index>(launch_args<T, Index>(in, s, g), in.features.data_ptr<T>(),
                                 wt.defined() ? wt.data_ptr<T>() : nullptr, grad.data_ptr<T>(),
                                 grad_features.defined() ? grad_features.data_ptr<T>() : nullptr,
                                 grad_filters.defined() ? grad_filters.data_ptr<T>() : nullptr, ctx);

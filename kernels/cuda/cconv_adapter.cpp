@@ -3,41 +3,33 @@
 #include <torch/library.h>
 
 #include "checks.h"
+#include "conv_inputs.h"
 #include "cuda/adapter_common.h"
 
 namespace dmcf::cuda {
 namespace {
 
-// Contiguous inputs; the tensors keep the memory of the launch arguments alive.
-struct CConvInputs {
-  at::Tensor filters, out_positions, extents, inp_positions, inp_features, inp_importance, index, importance, splits;
-  CConvInputs(const at::Tensor& f, const at::Tensor& op, const at::Tensor& ex, const at::Tensor& ip,
-              const at::Tensor& feat, const at::Tensor& iimp, const at::Tensor& idx, const at::Tensor& nimp,
-              const at::Tensor& sp)
-      : filters(f.contiguous()), out_positions(op.contiguous()), extents(ex.contiguous()),
-        inp_positions(ip.contiguous()), inp_features(feat.contiguous()), inp_importance(iimp.contiguous()),
-        index(idx.contiguous()), importance(nimp.contiguous()), splits(sp.contiguous()) {}
-
-  template <typename T, typename Index>
-  ConvArgs<T, Index> args(const ConvSizes& s, const impl::FilterGeometry<T>& g, bool normalize) const {
-    ConvArgs<T, Index> a;
-    a.geometry = g;
-    a.num_out = s.num_out;
-    a.num_inp = s.num_inp;
-    a.num_edges = s.num_edges;
-    a.cin = static_cast<int>(s.cin);
-    a.cout = static_cast<int>(s.cout);
-    a.splits = splits.data_ptr<int64_t>();
-    a.index = index.data_ptr<Index>();
-    a.out_positions = out_positions.data_ptr<T>();
-    a.inp_positions = inp_positions.data_ptr<T>();
-    a.extents = make_extents<T>(extents);
-    a.edge_importance = data_or_null<T>(importance);
-    a.inp_importance = data_or_null<T>(inp_importance);
-    a.normalize = normalize;
-    return a;
-  }
-};
+// The launch arguments of the inputs (conv_inputs.h), whose tensors keep their memory alive.
+template <typename T, typename Index>
+ConvArgs<T, Index> launch_args(const CConvInputs& in, const ConvSizes& s, const impl::FilterGeometry<T>& g,
+                               bool normalize) {
+  ConvArgs<T, Index> a;
+  a.geometry = g;
+  a.num_out = s.num_out;
+  a.num_inp = s.num_inp;
+  a.num_edges = s.num_edges;
+  a.cin = static_cast<int>(s.cin);
+  a.cout = static_cast<int>(s.cout);
+  a.splits = in.splits.data_ptr<int64_t>();
+  a.index = in.index.data_ptr<Index>();
+  a.out_positions = in.out_positions.data_ptr<T>();
+  a.inp_positions = in.inp_positions.data_ptr<T>();
+  a.extents = make_extents<T>(in.extents);
+  a.edge_importance = data_or_null<T>(in.importance);
+  a.inp_importance = data_or_null<T>(in.inp_importance);
+  a.normalize = normalize;
+  return a;
+}
 
 at::Tensor cconv_cuda(const at::Tensor& filters, const at::Tensor& out_positions, const at::Tensor& extents,
                       const at::Tensor& offset, const at::Tensor& inp_positions, const at::Tensor& inp_features,
@@ -62,7 +54,7 @@ at::Tensor cconv_cuda(const at::Tensor& filters, const at::Tensor& out_positions
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       run_on_device(op, filters, [&](const Context& ctx) {
-        cconv_forward<T, Index>(in.args<T, Index>(s, g, normalize), in.inp_features.data_ptr<T>(),
+        cconv_forward<T, Index>(launch_args<T, Index>(in, s, g, normalize), in.inp_features.data_ptr<T>(),
                                 in.filters.data_ptr<T>(), out.data_ptr<T>(), ctx);
       });
     });
@@ -99,7 +91,7 @@ std::tuple<at::Tensor, at::Tensor> cconv_backward_cuda(
     dispatch_index(neighbors_index, [&](auto tag) {
       using Index = decltype(tag);
       run_on_device(op, filters, [&](const Context& ctx) {
-        cconv_backward<T, Index>(in.args<T, Index>(s, g, normalize), in.inp_features.data_ptr<T>(),
+        cconv_backward<T, Index>(launch_args<T, Index>(in, s, g, normalize), in.inp_features.data_ptr<T>(),
                                  wt.defined() ? wt.data_ptr<T>() : nullptr, grad.data_ptr<T>(),
                                  grad_features.defined() ? grad_features.data_ptr<T>() : nullptr,
                                  grad_filters.defined() ? grad_filters.data_ptr<T>() : nullptr, ctx);
