@@ -1,4 +1,6 @@
 # The SPH data generator: solver, scenes, YAML configs and the data-set driver. No torch here (fast builds).
+# solver.cpp composes the solver's header-only pieces, so that its particle loops stay inlined: particles.h,
+# neighbour_grid.h, equations.h, walls.h, integrator.h, diagnostics.h.
 add_library(dmcf_sph STATIC
   kernel.cpp
   geometry.cpp
