@@ -3,8 +3,12 @@
 # WORLD_SIZE > 1 is refused with a message) and its NCCL backend for CUDA devices with a CUDA LibTorch (the
 # symbols are in libtorch_cuda, the declarations need nccl.h: pip's nvidia-nccl package beside torch, or the
 # CUDA toolkit's).
-add_library(dmcf_train STATIC trainer.cpp distributed.cpp)
-target_link_libraries(dmcf_train PUBLIC dmcf_scene dmcf_core dmcf_config dmcf_data PRIVATE dmcf_output dmcf_warnings)
+# trainer.cpp: the loop; run_dir.cpp: the run directory and checkpoints; sampling.cpp: samples, batches and the
+# input noise; loss.cpp: the loss and the pre-rollout (its density from dmcf_metrics); dataset_statistics.cpp:
+# GNS statistics from the data set.
+add_library(dmcf_train STATIC trainer.cpp run_dir.cpp sampling.cpp loss.cpp dataset_statistics.cpp distributed.cpp)
+target_link_libraries(dmcf_train PUBLIC dmcf_scene dmcf_model_file dmcf_core dmcf_config dmcf_data
+                      PRIVATE dmcf_metrics dmcf_output dmcf_warnings)
 find_path(DMCF_GLOO_INCLUDE_DIR gloo/rendezvous/store.h)
 if(DMCF_GLOO_INCLUDE_DIR)
   target_include_directories(dmcf_train PRIVATE ${DMCF_GLOO_INCLUDE_DIR})
