@@ -1,4 +1,4 @@
-# The framework: modules, models, data, SPH, training, evaluation, export and the `dmcf` program.
+# The framework's models and the modules they are built of; the other folders add a library each, and src/cli the `dmcf` program.
 add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp
@@ -8,12 +8,13 @@ add_library(dmcf_core STATIC
   models/pointnet.cpp
   models/gns.cpp
   models/tf_checkpoint.cpp
-  models/model_file.cpp
+  models/advection.cpp
+  models/scripted_model.cpp
 )
 target_include_directories(dmcf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dmcf_core PUBLIC dmcf_ops dmcf_config PRIVATE dmcf_data dmcf_output dmcf_warnings OpenMP::OpenMP_CXX)
+target_link_libraries(dmcf_core PUBLIC dmcf_ops PRIVATE dmcf_data dmcf_warnings OpenMP::OpenMP_CXX)
 
-foreach(dir output config runtime data sph scene metrics render export train eval)
+foreach(dir output config runtime data model_file sph scene metrics render export train eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

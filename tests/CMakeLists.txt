@@ -3,7 +3,7 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 # dmcf_add_test(NAME LABEL l [SKIP_REGEX r] SOURCES... LIBS ...): a Catch2 executable whose test cases ctest
-# discovers, labelled for `ctest -L` (ops, data, sph, train, eval, cli, configs, cuda, python). A filter that
+# discovers, labelled for `ctest -L` (ops, data, sph, train, eval, cli, configs, cuda, python, structure). A filter that
 # matches no test case fails (-w NoTests); a test whose output matches SKIP_REGEX counts as skipped.
 function(dmcf_add_test name)
   cmake_parse_arguments(T "" "LABEL;SKIP_REGEX" "SOURCES;LIBS" ${ARGN})
@@ -22,7 +22,7 @@ function(dmcf_add_test name)
 endfunction()
 
 # render and demo write MP4s: a build without them (DMCF_WITH_VIDEO=OFF, the GPU check's bundle) leaves them out.
-foreach(dir support output ops modules models formats sph metrics render export train eval cli configs demo cuda bench)
+foreach(dir support structure output ops modules models formats sph metrics render export train eval cli configs demo cuda bench)
   if(NOT DMCF_WITH_VIDEO AND (dir STREQUAL "render" OR dir STREQUAL "demo"))
     continue()
   endif()

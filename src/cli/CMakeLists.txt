@@ -21,7 +21,7 @@ add_executable(dmcf
   cmd_bench.cpp
   common_flags.cpp
 )
-target_link_libraries(dmcf PRIVATE dmcf_cli_args dmcf_core dmcf_config dmcf_data dmcf_sph dmcf_runtime dmcf_output dmcf_warnings)
+target_link_libraries(dmcf PRIVATE dmcf_cli_args dmcf_model_file dmcf_core dmcf_config dmcf_data dmcf_sph dmcf_runtime dmcf_output dmcf_warnings)
 # The libraries of the later areas, as they appear.
 foreach(lib dmcf_metrics dmcf_render dmcf_export dmcf_train dmcf_eval)
   if(TARGET ${lib})

@@ -19,7 +19,7 @@
 #include "cli/commands.h"
 #include "cli/common_flags.h"
 #include "config/config.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "runtime/compute.h"
 #include "runtime/device.h"
 #include "sph/solver.h"

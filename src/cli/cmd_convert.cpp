@@ -4,7 +4,7 @@
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/dataset.h"
-#include "data/progress.h"
+#include "output/progress.h"
 
 namespace dmcf::cli {
 
@@ -56,7 +56,7 @@ int cmd_convert(const Args& args) {
   if (const auto code = p.parse(args)) return *code;
   const data::Format format = data::format_from_name(to);
   const data::DataSet src = data::open_dataset(src_path);
-  data::Progress progress(data::Progress::stderr_is_terminal());
+  output::Progress progress(output::Progress::stderr_is_terminal());
   data::convert_dataset(src, dst_path, format, [&](const std::string& split, std::uint64_t d, std::uint64_t t) {
     progress.update(split, d, t);
   }, options, overwrite);

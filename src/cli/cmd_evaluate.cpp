@@ -5,7 +5,7 @@
 
 #include "cli/commands.h"
 #include "cli/common_flags.h"
-#include "data/progress.h"
+#include "output/progress.h"
 #include "eval/evaluate.h"
 #include "runtime/compute.h"
 #include "runtime/device.h"
@@ -50,7 +50,7 @@ int cmd_evaluate(const Args& args) {
   o.out = f.out;
   o.overwrite = f.overwrite;
   o.rollout = f.rollout;
-  o.rollout.progress = data::Progress::stderr_is_terminal();
+  o.rollout.progress = output::Progress::stderr_is_terminal();
   eval::evaluate(o);
   std::printf("%s: results.md, results.json, metrics.csv, metrics.png\n", f.out.c_str());
   return 0;

@@ -6,7 +6,7 @@
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "output/output.h"
 
 namespace dmcf::cli {

@@ -6,7 +6,7 @@
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "data/dataset.h"
-#include "data/progress.h"
+#include "output/progress.h"
 
 namespace dmcf::cli {
 
@@ -48,7 +48,7 @@ int cmd_inspect(const Args& args) {
 
   const data::DataSet ds = data::open_dataset(path);
   const data::Metadata& md = ds.metadata;
-  data::Progress progress(data::Progress::stderr_is_terminal());
+  output::Progress progress(output::Progress::stderr_is_terminal());
   std::vector<data::SplitSummary> splits;
   for (const auto& s : ds.splits)
     splits.push_back(data::summarize(ds, s, [&](const std::string& n, std::uint64_t d, std::uint64_t t) {

@@ -5,7 +5,7 @@
 
 #include "cli/commands.h"
 #include "cli/common_flags.h"
-#include "data/progress.h"
+#include "output/progress.h"
 #include "eval/rollout.h"
 #include "output/output.h"
 #include "runtime/compute.h"
@@ -31,10 +31,10 @@ int cmd_rollout(const Args& args) {
   output::check_target(f.out, f.overwrite);
   configure_compute(f.threads, f.precision);
 
-  const eval::NamedModel m = eval::load_any_model(model, f.rollout.device);
+  const NamedModel m = load_any_model(model, f.rollout.device);
   const auto scenes = eval::load_scenes(f.data, f.split, eval::scene_options(m, f.rollout));
   eval::check_scenes(*m.model, m.file, scenes);
-  f.rollout.progress = data::Progress::stderr_is_terminal();
+  f.rollout.progress = output::Progress::stderr_is_terminal();
   const auto rollouts = eval::rollout(*m.model, scenes, f.rollout, m.file);
   output::write_directory(f.out, [&](const std::filesystem::path& tmp) {
     eval::write_rollout_file((tmp / "rollout.h5").string(), rollouts, scenes[0].dt, scenes[0].dim, m.file);

@@ -9,7 +9,7 @@
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "config/config.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "modules/continuous_conv.h"
 
 namespace dmcf::cli {

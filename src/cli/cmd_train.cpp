@@ -7,7 +7,7 @@
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "cli/common_flags.h"
-#include "data/progress.h"
+#include "output/progress.h"
 #include "output/output.h"
 #include "runtime/compute.h"
 #include "runtime/device.h"
@@ -64,7 +64,7 @@ int cmd_train(const Args& args) {
       output::check_target(run.out, false);
     }
   }
-  run.progress = data::Progress::stderr_is_terminal();
+  run.progress = output::Progress::stderr_is_terminal();
   configure_compute(threads);
   return train::train(c, run);
 }

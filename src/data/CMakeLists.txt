@@ -1,4 +1,5 @@
-# Data sets: the trajectory model and the GNS (TFRecord), DMCF (msgpack.zst) and HDF5 formats. No torch here.
+# Data sets: the trajectory model and the GNS (TFRecord), DMCF (msgpack.zst) and HDF5 formats; rollout files.
+# No torch here.
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -12,10 +13,11 @@ set(DMCF_DATA_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/trajectory.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/gns.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dmcf_msgpack.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fluid_view.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_handle.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_format.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/rollout_file.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dataset.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/progress.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/boundary.cpp
   CACHE INTERNAL "the sources of dmcf_data")
 

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "data/formats.h"
+#include "output/text.h"
 #include "output/output.h"
 
 namespace fs = std::filesystem;
@@ -83,13 +84,6 @@ nlohmann::json read_json_file(const std::string& file) {
   if (j.is_discarded()) throw std::runtime_error(file + ": not valid JSON");
   if (!j.is_object()) throw std::runtime_error(file + ": expected a JSON object, found " + j.type_name());
   return j;
-}
-
-void write_whole_file(const std::string& file, const std::string& bytes) {
-  std::ofstream out(file, std::ios::binary);
-  out << bytes;
-  out.close();
-  if (!out) throw std::runtime_error(file + ": write failed");
 }
 
 const char* const kSharedKeys[] = {"gravity", "sampled_walls", "velocity_from_positions"};
@@ -431,6 +425,43 @@ Metadata planar_metadata(Metadata md) {
   return md;
 }
 
+// Writes `src` converted to `to` into the new directory `dir`; what the writer refuses names the source.
+void write_converted(const DataSet& src, const fs::path& dir, Format to, const ProgressFn& progress,
+                     const WriteOptions& options) {
+  DataSet source = src;
+  if (is_planar(src)) source.metadata = planar_metadata(src.metadata);
+  const auto refused = [&](const std::string& where, const std::runtime_error& e) {
+    return std::runtime_error(source.path + where + ": " + e.what());
+  };
+  WriteOptions resolved = options;
+  if (!resolved.walls && source.format == Format::gns && !periodic(source.metadata)) resolved.walls = WallSampling{};
+  std::unique_ptr<DataSetWriter> writer;
+  try {
+    writer = make_writer(to, dir.string(), source.metadata, resolved);
+  } catch (const std::runtime_error& e) {
+    throw refused("", e);
+  }
+  for (const auto& split : source.splits) {
+    auto reader = source.open(split);
+    writer->begin_split(split.name);
+    Trajectory t;
+    while (reader->next(t)) {
+      try {
+        writer->write(t);
+      } catch (const std::runtime_error& e) {
+        throw refused(": split " + split.name, e);
+      }
+      if (progress) progress(split.name, reader->bytes_done(), reader->bytes_total());
+    }
+    writer->end_split();
+  }
+  try {
+    writer->finish();
+  } catch (const std::runtime_error& e) {
+    throw refused("", e);
+  }
+}
+
 }  // namespace
 
 void convert_dataset(const DataSet& src, const std::string& dst, Format to, const ProgressFn& progress,
@@ -440,41 +471,7 @@ void convert_dataset(const DataSet& src, const std::string& dst, Format to, cons
   if (out == from || std::mismatch(out.begin(), out.end(), from.begin(), from.end()).first == out.end())
     throw std::runtime_error(dst + ": is or holds the source itself");
   output::check_target(dst, overwrite);
-  DataSet source = src;
-  if (is_planar(src)) source.metadata = planar_metadata(src.metadata);
-  // What the writer refuses names the source (and the split of the trajectory).
-  const auto refused = [&](const std::string& where, const std::runtime_error& e) {
-    return std::runtime_error(source.path + where + ": " + e.what());
-  };
-  output::write_directory(dst, [&](const fs::path& tmp) {
-    WriteOptions resolved = options;
-    if (!resolved.walls && source.format == Format::gns && !periodic(source.metadata)) resolved.walls = WallSampling{};
-    std::unique_ptr<DataSetWriter> writer;
-    try {
-      writer = make_writer(to, tmp.string(), source.metadata, resolved);
-    } catch (const std::runtime_error& e) {
-      throw refused("", e);
-    }
-    for (const auto& split : source.splits) {
-      auto reader = source.open(split);
-      writer->begin_split(split.name);
-      Trajectory t;
-      while (reader->next(t)) {
-        try {
-          writer->write(t);
-        } catch (const std::runtime_error& e) {
-          throw refused(": split " + split.name, e);
-        }
-        if (progress) progress(split.name, reader->bytes_done(), reader->bytes_total());
-      }
-      writer->end_split();
-    }
-    try {
-      writer->finish();
-    } catch (const std::runtime_error& e) {
-      throw refused("", e);
-    }
-  });
+  output::write_directory(dst, [&](const fs::path& tmp) { write_converted(src, tmp, to, progress, options); });
 }
 
 namespace {
@@ -514,20 +511,14 @@ DataSet hdf5_copy(const DataSet& ds, const std::string& cache_root, const Progre
   std::snprintf(tag, sizeof tag, "%016llx", static_cast<unsigned long long>(hash));
   const fs::path dir = fs::path(cache_root) / (fs::path(source).filename().string() + "-" + tag);
   if (!stamp_matches(dir, stamp)) {
-    // Converted beside the copy under a name of this process's own, then renamed into place: a process that
-    // finds the copy made by another meanwhile keeps that one.
-    const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
-    fs::create_directories(cache_root);
-    fs::remove_all(tmp);
-    convert_dataset(ds, tmp.string(), Format::hdf5, progress);
-    write_whole_file((tmp / "source.json").string(), stamp.dump(2) + "\n");
-    std::error_code ec;
-    if (!stamp_matches(dir, stamp)) {
-      fs::remove_all(dir, ec);
-      fs::rename(tmp, dir, ec);
-    }
-    fs::remove_all(tmp, ec);
-    if (!stamp_matches(dir, stamp)) throw std::runtime_error(dir.string() + ": cannot write the HDF5 copy of " + source);
+    // A process converting the same source at once may finish first: its copy is then kept.
+    output::write_directory(
+        dir,
+        [&](const fs::path& tmp) {
+          write_converted(ds, tmp, Format::hdf5, progress, {});
+          output::write_text(tmp / "source.json", stamp.dump(2) + "\n");
+        },
+        [&](const fs::path& existing) { return stamp_matches(existing, stamp); });
   }
   return open_dataset(dir.string());
 }

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "data/dataset.h"
+#include "data/fluid_view.h"
+#include "data/hdf5_frames.h"
 #include "data/model.h"
 #include "data/tfrecord.h"
 
@@ -44,47 +46,13 @@ void write_dmcf_file(const std::string& file, const Trajectory& t);
 std::unique_ptr<TrajectoryReader> dmcf_reader(const std::vector<std::string>& files, const Metadata& md);
 // The one type id with the role fluid in a DMCF data set's role table; throws std::runtime_error otherwise.
 std::int64_t dmcf_fluid_type(const Metadata& md);
-// "" when z is 0 in every position, velocity, gravity, boundary sample and normal of a 3D trajectory, else where
-// it is not ("position z = 0.5 at frame 3, particle 2"); 3D only.
-std::string first_nonzero_z(const Trajectory& t);
-// A planar 3D trajectory as 2D; when it is not planar, throws std::runtime_error "<expected>, but <where z is
-// not 0>" (first_nonzero_z).
-void drop_z(Trajectory& t, const std::string& expected);
-// Non-fluid particles must be static; they become boundary samples with estimated normals. Trajectories
-// without boundary samples get walls sampled from the bounds when options.walls is set; missing velocities
-// become forward differences (forward_difference_velocity), as in the reference conversion.
+// Writes each trajectory's fluid_and_boundary view.
 std::unique_ptr<DataSetWriter> dmcf_writer(const std::string& dir, const Metadata& source,
                                            const WriteOptions& options);
-// The trajectory as DMCF holds it (see dmcf_writer).
-Trajectory to_dmcf_trajectory(const Trajectory& t, const Metadata& md, const WriteOptions& options);
 
 // ---- HDF5 (data/hdf5_format.cpp)
 std::unique_ptr<TrajectoryReader> hdf5_reader(const std::string& file, const Metadata& md, ReadOptions options);
 std::unique_ptr<DataSetWriter> hdf5_writer(const std::string& dir, const Metadata& source);
-// Random access to the trajectories of one HDF5 split file: their headers, read when it is opened, and any range
-// of frames, read through hyperslabs of the chunked datasets (our writer's chunks hold whole frames). Safe to use
-// from several threads (the reads of all instances are serialised: HDF5 is not thread-safe).
-class Hdf5Frames {
- public:
-  Hdf5Frames(const std::string& file, const Metadata& md);  // throws naming the file and the group
-  ~Hdf5Frames();
-  Hdf5Frames(const Hdf5Frames&) = delete;
-  Hdf5Frames& operator=(const Hdf5Frames&) = delete;
-  std::size_t size() const;
-  // Trajectory k as hdf5_reader gives it with bulk = false (no position or velocity).
-  const Trajectory& header(std::size_t k) const;
-  // Frames per chunk of trajectory k's positions (1 when they are not chunked): a read decodes whole chunks.
-  std::int64_t chunk_frames(std::size_t k) const;
-  // Frames [first, first + count) of trajectory k into `out`: the header with those frames' positions and
-  // velocities, as the whole trajectory has them (velocities computed from positions included), checked to be
-  // finite. Throws std::runtime_error naming the file, the trajectory and the frames when they cannot be read or
-  // when the file has changed (size or modification time) since it was opened.
-  void read(std::size_t k, std::int64_t first, std::int64_t count, Trajectory& out) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
 // The dim of the first trajectory's position in an .h5 file (for a data set without metadata.json).
 int hdf5_probe_dim(const std::string& file);
 
@@ -126,8 +94,6 @@ class MetadataAccumulator {
   double dt_ = 0;
 };
 
-// Writes `bytes` to `file` (metadata.json, a .msgpack.zst); throws naming the file.
-void write_whole_file(const std::string& file, const std::string& bytes);
 nlohmann::json read_json_file(const std::string& file);
 
 }  // namespace dmcf::data

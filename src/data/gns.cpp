@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "data/formats.h"
+#include "output/text.h"
 #include "data/protobuf.h"
 
 namespace dmcf::data {
@@ -357,7 +358,7 @@ class GnsWriter final : public DataSetWriter {
     }
     if (!boundary_.all("walls")) md.sampled_walls.reset();
     md.forward_difference_velocity = velocity_.all("forward");
-    write_whole_file(dir_ + "/metadata.json", gns_metadata_json(md).dump(2) + "\n");
+    output::write_text(dir_ + "/metadata.json", gns_metadata_json(md).dump(2) + "\n");
   }
 
  private:

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "data/formats.h"
+#include "output/text.h"
 #include "data/hdf5_handle.h"
 
 namespace dmcf::data {
@@ -254,7 +255,7 @@ class Hdf5Writer final : public DataSetWriter {
     if (H5Fflush(f_.get(), H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error(path_ + ": write failed");
     f_ = Handle();
   }
-  void finish() override { write_whole_file(dir_ + "/metadata.json", metadata_json(acc_.result()).dump(2) + "\n"); }
+  void finish() override { output::write_text(dir_ + "/metadata.json", metadata_json(acc_.result()).dump(2) + "\n"); }
 
  private:
   std::string dir_, path_;

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -17,7 +16,9 @@
 
 #include "data/dataset.h"
 #include "metrics/metrics.h"
+#include "models/advection.h"
 #include "output/output.h"
+#include "output/text.h"
 #include "render/render.h"
 
 namespace fs = std::filesystem;
@@ -85,12 +86,6 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream f(p);
-  f << text;
-  if (!f) throw std::runtime_error(p.string() + ": cannot write");
-}
-
 void write_csv(const fs::path& p, const std::vector<ModelRun>& runs) {
   std::string s = "model,trajectory,frame";
   for (const auto& m : metric_names()) s += "," + m;
@@ -104,7 +99,7 @@ void write_csv(const fs::path& p, const std::vector<ModelRun>& runs) {
         s += "\n";
       }
     }
-  write_text(p, s);
+  output::write_text(p, s);
 }
 
 void write_plots(const fs::path& p, const std::vector<ModelRun>& runs) {
@@ -357,7 +352,7 @@ void evaluate(const EvaluateOptions& o) {
         {"subsample", ro.subsample},
         {"dt", s0[0].dt}};
     const nlohmann::json results = {{"models", models}, {"evaluation", method}, {"timing", timing}};
-    write_text(tmp / "results.json", results.dump(2) + "\n");
+    output::write_text(tmp / "results.json", results.dump(2) + "\n");
 
     char note[512];
     std::snprintf(note, sizeof note,
@@ -366,7 +361,7 @@ void evaluate(const EvaluateOptions& o) {
                   "max density with r0 = %g.\n",
                   o.data.c_str(), split.c_str(), runs[0].frames.size(), emd_exact ? "exact" : "partly approximate",
                   static_cast<long long>(mo.sinkhorn_every), static_cast<long long>(mo.sinkhorn_particles), mo.r0);
-    write_text(tmp / "results.md", md + note);
+    output::write_text(tmp / "results.md", md + note);
     write_csv(tmp / "metrics.csv", runs);
     write_plots(tmp / "metrics.png", runs);
   });

@@ -1,7 +1,6 @@
 #include "eval/rollout.h"
 
 #include <ATen/ATen.h>
-#include <torch/script.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,123 +11,12 @@
 #include <stdexcept>
 
 #include "data/dataset.h"
-#include "data/hdf5_handle.h"
-#include "data/progress.h"
-#include "models/model_file.h"
-#include "output/output.h"
-#include "runtime/error_line.h"
+#include "data/rollout_file.h"
+#include "output/progress.h"
 
 namespace fs = std::filesystem;
 
 namespace dmcf::eval {
-namespace {
-
-// An exported module (src/export) as a StepModel, so that exported and native models share one rollout.
-class ScriptedModel : public StepModel {
- public:
-  ScriptedModel(torch::jit::Module module, std::string path) : module_(std::move(module)), path_(std::move(path)) {
-    const auto attr = [&](const char* name) {
-      if (!module_.hasattr(name))
-        throw std::runtime_error(path_ + ": the TorchScript module has no attribute '" + name +
-                                 "' (expected a file written by `dmcf export`)");
-      return module_.attr(name);
-    };
-    dim_ = int(attr("dim").toInt());
-    dt_ = attr("dt").toDouble();
-    radius_ = attr("radius").toDouble();
-    module_.eval();
-  }
-  StepResult step(const SceneState& s) override {
-    try {
-      const auto out = module_.forward({s.positions, s.velocities, s.boundary, s.boundary_normals, s.gravity});
-      const auto& e = out.toTuple()->elements();
-      StepResult r;
-      r.positions = e.at(0).toTensor();
-      r.velocities = e.at(1).toTensor();
-      return r;
-    } catch (const c10::Error& e) {
-      throw std::runtime_error(path_ + ": forward failed: " + error_line(e));
-    }
-  }
-  int dim() const override { return dim_; }
-  double dt() const override { return dt_; }
-  double radius() const override { return radius_; }
-
- private:
-  torch::jit::Module module_;
-  std::string path_;
-  int dim_ = 0;
-  double dt_ = 0, radius_ = 0;
-};
-
-class Advection : public StepModel {
- public:
-  Advection(int dim, double dt, double radius) : dim_(dim), dt_(dt), radius_(radius) {}
-  StepResult step(const SceneState& s) override {
-    StepResult r;
-    r.velocities = s.velocities + dt_ * s.gravity;
-    r.positions = s.positions + dt_ * r.velocities;
-    return r;
-  }
-  int dim() const override { return dim_; }
-  double dt() const override { return dt_; }
-  double radius() const override { return radius_; }
-
- private:
-  int dim_;
-  double dt_, radius_;
-};
-
-void write_dataset(hid_t loc, const char* name, hid_t type, const at::Tensor& t, const std::string& where) {
-  const at::Tensor c = t.contiguous();
-  const std::vector<hsize_t> dims(c.sizes().begin(), c.sizes().end());
-  data::h5::write_dataset(loc, name, type, type, c.data_ptr(), dims, where);
-}
-
-}  // namespace
-
-NamedModel load_any_model(const std::string& path, c10::Device device) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw std::runtime_error("model '" + path + "': no such file");
-  NamedModel out{path, fs::path(path).filename().string(), nullptr, {}};
-  try {
-    LoadedModel loaded = load_model(path, device);
-    out.model = loaded.model;
-    out.gravity = loaded.config.data.gravity;
-    return out;
-  } catch (const std::exception& model_error) {
-    // Not a model file: an exported TorchScript module has a forward method (a model file's archive has none).
-    torch::jit::Module m;
-    try {
-      m = torch::jit::load(path, device);
-    } catch (const c10::Error& e) {
-      throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + error_line(e) +
-                               ")");
-    }
-    if (!m.find_method("forward")) throw;
-    if (m.hasattr("model_config")) {
-      try {
-        out.gravity = config::parse_config(m.attr("model_config").toStringRef(), path).data.gravity;
-      } catch (const std::exception&) {  // a config of another version: the default gravity
-      }
-    }
-    out.model = std::make_shared<ScriptedModel>(std::move(m), path);
-    return out;
-  }
-}
-
-ModelPtr make_advection_model(int dim, double dt, double radius) {
-  return std::make_shared<Advection>(dim, dt, radius);
-}
-
-std::string default_label(const std::string& path) {
-  const fs::path p(path);
-  if (p.filename() == "model") {
-    const fs::path dir = fs::absolute(p).parent_path().filename();
-    if (!dir.empty()) return dir.string();
-  }
-  return p.stem().string();
-}
 
 scene::SceneOptions scene_options(const NamedModel& model, const RolloutOptions& options) {
   scene::SceneOptions so;
@@ -200,7 +88,7 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
     steps.push_back(o.steps < 0 ? left : o.steps);
   }
   const uint64_t total = uint64_t(std::accumulate(steps.begin(), steps.end(), int64_t(0)));
-  data::Progress progress(o.progress, data::Progress::Unit::items, "frames");
+  output::Progress progress(o.progress, output::Progress::Unit::items, "frames");
   uint64_t done = 0;
 
   std::vector<Rollout> out;
@@ -293,29 +181,26 @@ std::vector<Rollout> rollout(StepModel& model, const std::vector<scene::Scene>& 
 
 void write_rollout_file(const std::string& path, const std::vector<Rollout>& rollouts, double dt, int dim,
                         const std::string& model_name) {
-  data::h5::quiet_errors();
-  output::write_file(path, [&](const fs::path& tmp) {
-    using data::h5::Handle;
-    using data::h5::write_attribute;
-    const Handle file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                      path + ": cannot create the file");
-    write_attribute(file.get(), "dt", H5T_NATIVE_DOUBLE, &dt, {}, path);
-    write_attribute(file.get(), "dim", H5T_NATIVE_INT, &dim, {}, path);
-    const Handle str = data::h5::string_type(H5T_VARIABLE);
-    const char* name = model_name.c_str();
-    write_attribute(file.get(), "model", str.get(), &name, {}, path);
-    for (const auto& r : rollouts) {
-      const std::string where = path + ": group " + r.group;
-      const Handle g(H5Gcreate2(file.get(), r.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                     where + ": cannot create the group");
-      write_dataset(g.get(), "position", H5T_NATIVE_FLOAT, r.position.to(at::kFloat), where);
-      if (r.ground_truth.defined())
-        write_dataset(g.get(), "ground_truth", H5T_NATIVE_FLOAT, r.ground_truth.to(at::kFloat), where);
-      write_dataset(g.get(), "particle_type", H5T_NATIVE_INT64, r.particle_type.to(at::kLong), where);
-      write_dataset(g.get(), "fluid", H5T_NATIVE_UINT8, r.fluid.to(at::kByte), where);
-      write_dataset(g.get(), "boundary", H5T_NATIVE_FLOAT, r.boundary.to(at::kFloat), where);
-    }
-  });
+  std::vector<at::Tensor> arrays;  // contiguous copies in the file's types, alive while the records point at them
+  const auto array = [&](const at::Tensor& t, at::ScalarType type) {
+    arrays.push_back(t.to(type).contiguous());
+    return arrays.back().data_ptr();
+  };
+  std::vector<data::RolloutRecord> records;
+  for (const auto& r : rollouts) {
+    data::RolloutRecord rec;
+    rec.group = r.group;
+    rec.frames = std::size_t(r.position.size(0));
+    rec.particles = std::size_t(r.position.size(1));
+    rec.boundary_points = std::size_t(r.boundary.size(0));
+    rec.position = static_cast<const float*>(array(r.position, at::kFloat));
+    if (r.ground_truth.defined()) rec.ground_truth = static_cast<const float*>(array(r.ground_truth, at::kFloat));
+    rec.particle_type = static_cast<const std::int64_t*>(array(r.particle_type, at::kLong));
+    rec.fluid = static_cast<const std::uint8_t*>(array(r.fluid, at::kByte));
+    rec.boundary = static_cast<const float*>(array(r.boundary, at::kFloat));
+    records.push_back(rec);
+  }
+  data::write_rollout_file(path, records, dt, dim, model_name);
 }
 
 }  // namespace dmcf::eval

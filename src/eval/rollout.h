@@ -12,30 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "model_file/model_file.h"
 #include "models/step_model.h"
 #include "scene/scene.h"
 
 namespace dmcf::eval {
-
-struct NamedModel {
-  std::string path;             // as given
-  std::string file;             // the file's name (rollout.h5's "model" attribute)
-  ModelPtr model;
-  std::vector<double> gravity;  // its config's data.gravity, for data without gravity (empty: -9.81 along y)
-};
-
-// A model file (load_model) or an exported TorchScript module (forward(pos, vel, box, box_normals, gravity)
-// with attributes dim, dt, radius) wrapped as a StepModel, its parameters on `device`. Throws
-// std::runtime_error naming the file when it is missing or neither.
-NamedModel load_any_model(const std::string& path, c10::Device device = c10::kCPU);
-
-// Plain advection with gravity, x* = x + dt (v + dt g), v* = (x* - x) / dt: the no-network baseline as a
-// StepModel without parameters; radius() only serves the density metric and the noise protocol.
-ModelPtr make_advection_model(int dim, double dt, double radius);
-
-// The evaluation label of a model file: its stem, or its directory's name when the file is called `model`
-// (what `dmcf train` writes: RUN/model).
-std::string default_label(const std::string& path);
 
 struct RolloutOptions {
   int64_t steps = -1;                 // -1: every remaining frame of each scene

@@ -3,4 +3,4 @@ add_library(dmcf_export STATIC
   export.cpp
   dmcf_source.cpp
 )
-target_link_libraries(dmcf_export PUBLIC dmcf_core ${TORCH_LIBRARIES} PRIVATE dmcf_output dmcf_warnings)
+target_link_libraries(dmcf_export PUBLIC dmcf_model_file dmcf_core ${TORCH_LIBRARIES} PRIVATE dmcf_output dmcf_warnings)

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 
 namespace dmcf {
 

@@ -123,7 +123,8 @@ void write_file(const fs::path& path, const std::function<void(const fs::path& t
   if (ec) throw std::runtime_error(target.string() + ": cannot move the finished file into place (" + ec.message() + ")");
 }
 
-void write_directory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& fill) {
+void write_directory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& fill,
+                     const std::function<bool(const fs::path& existing)>& keep) {
   const fs::path target = normalized(dir);
   create_parent(target);
   const fs::path tmp = sibling(target, ".partial-");
@@ -134,6 +135,7 @@ void write_directory(const fs::path& dir, const std::function<void(const fs::pat
                              ec.message() + ")");
   const Temporary guard(tmp);
   fill(tmp);
+  if (keep && keep(target)) return;
   const std::lock_guard<std::mutex> lock(g_mutex);
   // An existing output moves aside first, so that nothing of it survives into the new one.
   const bool replacing = fs::exists(fs::symlink_status(target));

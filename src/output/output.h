@@ -17,9 +17,11 @@ void check_target(const std::string& path, bool overwrite);
 // write(tmp) writes the file; it is then renamed over `path`. On an exception the temporary is removed.
 void write_file(const std::filesystem::path& path, const std::function<void(const std::filesystem::path& tmp)>& write);
 
-// fill(tmp) fills a new directory; it then replaces `dir` (and everything in it) whole.
+// fill(tmp) fills a new directory; it then replaces `dir` (and everything in it) whole, unless `keep(dir)`
+// accepts what is there by then (what another process wrote meanwhile), which is then kept instead.
 void write_directory(const std::filesystem::path& dir,
-                     const std::function<void(const std::filesystem::path& tmp)>& fill);
+                     const std::function<void(const std::filesystem::path& tmp)>& fill,
+                     const std::function<bool(const std::filesystem::path& existing)>& keep = {});
 
 // Installs the SIGINT/SIGTERM handling (idempotent): a signal removes the temporaries being written,
 // prints one line and exits 128 + the signal.

@@ -3,7 +3,6 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(GIF 5 REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_library(dmcf_render STATIC
   animation_writer.cpp
@@ -12,14 +11,12 @@ add_library(dmcf_render STATIC
   gif_writer.cpp
   metric_plots.cpp
   render_rollout.cpp
-  rollout_file.cpp
 )
 target_include_directories(dmcf_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_include_directories(dmcf_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # Cairo is public: the tests read rendered PNGs back with it.
 target_link_libraries(dmcf_render
   PUBLIC PkgConfig::CAIRO
-  PRIVATE dmcf_data dmcf_output dmcf_warnings GIF::GIF ${HDF5_C_LIBRARIES})
+  PRIVATE dmcf_data dmcf_output dmcf_warnings GIF::GIF)
 if(DMCF_WITH_VIDEO)
   pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
   target_sources(dmcf_render PRIVATE mp4_writer.cpp)

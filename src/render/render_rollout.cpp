@@ -8,17 +8,18 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "data/progress.h"
+#include "output/progress.h"
 #include "output/output.h"
 #include "render/canvas.h"
 #include "render/animation_writer.h"
 #include "render/render.h"
-#include "render/rollout_file.h"
+#include "data/rollout_file.h"
 
 namespace dmcf::render {
 
 namespace {
 
+using data::RolloutFile;
 using Source = RolloutFile::Source;
 constexpr double kMargin = 0.04;  // of the larger extent, on every side
 constexpr int kColourBins = 256;  // fluid particles are filled in batches of one colour
@@ -385,7 +386,7 @@ RenderResult render_rollout(const RenderOptions& o) {
     std::vector<std::vector<double>> panel_speeds(sources.size());
     std::vector<const std::vector<float>*> frame_ptrs(sources.size());
     std::vector<const std::vector<double>*> speed_ptrs(sources.size());
-    data::Progress progress(o.progress && data::Progress::stderr_is_terminal(), data::Progress::Unit::items, "frames");
+    output::Progress progress(o.progress && output::Progress::stderr_is_terminal(), output::Progress::Unit::items, "frames");
     for (std::size_t k = 0; k < result.frames.size(); ++k) {
       const std::size_t t = result.frames[k];
       for (std::size_t p = 0; p < sources.size(); ++p) {

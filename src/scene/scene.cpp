@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "data/formats.h"
+#include "data/fluid_view.h"
 
 namespace dmcf::scene {
 namespace {
@@ -35,7 +35,7 @@ Scene make_scene(const data::Trajectory& t, const data::Metadata& md, const std:
   // The DMCF view: fluid particles, and static non-fluid particles as boundary samples with estimated normals.
   data::Trajectory f;
   try {
-    f = data::to_dmcf_trajectory(t, md, data::WriteOptions{});
+    f = data::fluid_and_boundary(t, md, data::WriteOptions{});
   } catch (const std::runtime_error& e) {
     fail(e.what());
   }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "data/formats.h"
+#include "data/hdf5_frames.h"
 
 namespace dmcf::scene {
 

@@ -5,4 +5,4 @@
 dmcf_add_test(test_cuda_ops LABEL cuda SKIP_REGEX "no CUDA device: skipped"
   SOURCES test_cuda_ops.cpp LIBS dmcf_ops dmcf_test_support)
 dmcf_add_test(test_cuda_model LABEL cuda SKIP_REGEX "no CUDA device: skipped"
-  SOURCES test_cuda_model.cpp LIBS dmcf_export dmcf_core dmcf_test_support)
+  SOURCES test_cuda_model.cpp LIBS dmcf_export dmcf_model_file dmcf_core dmcf_test_support)

@@ -11,7 +11,7 @@
 #include "export/export.h"
 #include "cuda/cuda_test_util.h"
 #include "models/dmcf.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "ops/test_helpers.h"
 
 using dmcf::test::gpu;

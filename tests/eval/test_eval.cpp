@@ -22,8 +22,9 @@
 #include "eval/evaluate.h"
 #include "eval/rollout.h"
 #include "export/export.h"
-#include "models/model_file.h"
-#include "render/rollout_file.h"
+#include "model_file/model_file.h"
+#include "models/advection.h"
+#include "data/rollout_file.h"
 
 namespace fs = std::filesystem;
 using dmcf::data::Trajectory;
@@ -248,13 +249,13 @@ TEST_CASE("rollout: a random DMCF model conserves the momentum of free drops, a 
   const auto scenes = dmcf::eval::load_scenes(drops_data(), "test", dmcf::scene::SceneOptions{{}, 2});
   REQUIRE(scenes.size() == 2);
   // Corrections that matter: out_scale raised from 6.25e-6 to 2.5e-4 (a twentieth of the spacing per unit output).
-  const auto dmcf = dmcf::eval::load_any_model(
+  const auto dmcf = dmcf::load_any_model(
       model_file("wbc.model", config_text("configs/wbc_sph.yaml"), {"model.out_scale=[2.5e-4, 2.5e-4, 0]"}));
-  const auto cconv = dmcf::eval::load_any_model(model_file("cconv.model", config_text("configs/cconv_wbc_sph.yaml")));
+  const auto cconv = dmcf::load_any_model(model_file("cconv.model", config_text("configs/cconv_wbc_sph.yaml")));
   dmcf::eval::RolloutOptions o;
   o.steps = 50;           // the data has 51 frames: ground truth for every frame
   o.trajectories = {0};   // (the second is a variant; one keeps the test short)
-  const auto adv = dmcf::eval::rollout(*dmcf::eval::make_advection_model(2, kDt, 0.01), scenes, o);
+  const auto adv = dmcf::eval::rollout(*dmcf::make_advection_model(2, kDt, 0.01), scenes, o);
   const auto rd = dmcf::eval::rollout(*dmcf.model, scenes, o);
   const auto rc = dmcf::eval::rollout(*cconv.model, scenes, o);
   for (std::size_t k = 0; k < rd.size(); ++k) {
@@ -310,7 +311,7 @@ TEST_CASE("dmcf rollout: rollout.h5 layout, ground-truth start and non-fluid par
     CHECK_FALSE(at::equal(pos[T - 1], gt[T - 1]));  // the fluid is predicted
   }
   // The render library reads the file.
-  dmcf::render::RolloutFile rf(out + "/rollout.h5", 2);
+  dmcf::data::RolloutFile rf(out + "/rollout.h5", 2);
   CHECK(rf.has_ground_truth());
 
   std::tie(code, err) = run_dmcf("rollout --model " + tiny_model() + " --data " + floor_data() + " --steps 4 --trajectories 2,0 --out " + out + " --overwrite");
@@ -336,21 +337,21 @@ TEST_CASE("rollout: free drops without boundary, --gravity, and rollouts past th
   dmcf::eval::RolloutOptions o;
   o.steps = 60;  // beyond the 51 frames: no ground truth
   o.gravity = {1.5, -20};
-  const auto r = dmcf::eval::rollout(*dmcf::eval::make_advection_model(2, kDt, 0.01), scenes, o);
+  const auto r = dmcf::eval::rollout(*dmcf::make_advection_model(2, kDt, 0.01), scenes, o);
   CHECK_FALSE(r[0].ground_truth.defined());
   CHECK(r[0].position.size(0) == 61);
   const at::Tensor g = at::tensor({1.5, -20.0}).to(at::kFloat);
   const at::Tensor expected = scenes[0].positions[0] + kDt * (scenes[0].velocities[0] + kDt * g);
   CHECK(at::allclose(r[0].position[1], expected, 0, 1e-7));
   o.gravity = {1, 2, 3};
-  CHECK_THROWS_WITH(dmcf::eval::rollout(*dmcf::eval::make_advection_model(2, kDt, 0.01), scenes, o),
+  CHECK_THROWS_WITH(dmcf::eval::rollout(*dmcf::make_advection_model(2, kDt, 0.01), scenes, o),
                     Catch::Contains("--gravity: expected 2 components"));
 }
 
 TEST_CASE("load_scenes: a single data file is its own split, and a time step and gravity it lacks are the model's", "[eval]") {
   // canyon.msgpack.zst states neither dt nor gravity.
   const std::string canyon = std::string(DMCF_EXTERNAL_DIR) + "/dmcf/canyon.msgpack.zst";
-  const auto nm = dmcf::eval::load_any_model(
+  const auto nm = dmcf::load_any_model(
       model_file("liquid3d-g.model", config_text("configs/liquid3d.yaml"), {"data.gravity=[0.5, -5, 0]"}));
   CHECK(nm.gravity == std::vector<double>{0.5, -5, 0});
   dmcf::eval::RolloutOptions o;

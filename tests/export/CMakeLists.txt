@@ -7,10 +7,10 @@ target_link_libraries(load_torchscript PRIVATE dmcf_ops dmcf_warnings)
 
 # Writes the cases (model, export, inputs, native result) that test_export.py reads.
 add_executable(export_case export_case.cpp export_cases.cpp)
-target_link_libraries(export_case PRIVATE dmcf_export dmcf_core dmcf_config dmcf_warnings)
+target_link_libraries(export_case PRIVATE dmcf_export dmcf_model_file dmcf_core dmcf_config dmcf_warnings)
 target_compile_definitions(export_case PRIVATE DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-dmcf_add_test(test_export LABEL eval SOURCES test_export.cpp export_cases.cpp LIBS dmcf_export dmcf_core dmcf_config)
+dmcf_add_test(test_export LABEL eval SOURCES test_export.cpp export_cases.cpp LIBS dmcf_export dmcf_model_file dmcf_core dmcf_config)
 target_compile_definitions(test_export PRIVATE
   DMCF_BINARY="$<TARGET_FILE:dmcf>"
   LOAD_TORCHSCRIPT="$<TARGET_FILE:load_torchscript>")
@@ -23,6 +23,6 @@ set_tests_properties(python_export PROPERTIES LABELS "eval;python" ENVIRONMENT "
 
 # ms per step, exported against native (not a test): bench_export [--threads N] [--steps S]
 add_executable(bench_export bench_export.cpp)
-target_link_libraries(bench_export PRIVATE dmcf_export dmcf_core dmcf_config dmcf_warnings)
+target_link_libraries(bench_export PRIVATE dmcf_export dmcf_model_file dmcf_core dmcf_config dmcf_warnings)
 target_include_directories(bench_export PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_export PRIVATE DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

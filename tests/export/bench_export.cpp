@@ -21,7 +21,7 @@
 #include "bench/median_ms.h"
 #include "config/config.h"
 #include "export/export.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 
 #include "config/config.h"
 #include "export/export.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "raw_tensors.h"
 
 namespace dmcf::test {

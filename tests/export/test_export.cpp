@@ -15,7 +15,7 @@
 #include "config/config.h"
 #include "export/export.h"
 #include "export_cases.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "raw_tensors.h"
 
 namespace fs = std::filesystem;

@@ -55,7 +55,7 @@ TEST_CASE("a GNS trajectory as DMCF: fluid particles, static ones as boundary, w
       for (int d = 0; d < 2; ++d) t.position[std::size_t((f * 4 + i) * 2 + d)] = t.position[std::size_t(i * 2 + d)];
   WriteOptions walls;
   walls.walls = WallSampling{};
-  const Trajectory d = to_dmcf_trajectory(t, md, walls);
+  const Trajectory d = fluid_and_boundary(t, md, walls);
   CHECK(d.particles == 2);
   CHECK(d.position[2] == t.position[4]);  // fluid particle 2 is DMCF particle 1
   CHECK(d.boundary_points() == 2 + 6084);
@@ -64,7 +64,7 @@ TEST_CASE("a GNS trajectory as DMCF: fluid particles, static ones as boundary, w
   CHECK(d.velocity[0] == float((double(t.position[8]) - t.position[0]) / t.dt));  // frame 0 from frames 1 - 0
   CHECK(d.velocity[8] == d.velocity[4]);                                      // the last repeats the one before
   t.position[(2 * 4 + 3) * 2] += 0.01f;
-  CHECK_THROWS_WITH(to_dmcf_trajectory(t, md, walls),
+  CHECK_THROWS_WITH(fluid_and_boundary(t, md, walls),
                     Catch::Contains("particle 3 (type 3, kinematic) moves in frame 2"));
 }
 

@@ -19,7 +19,7 @@
 #include "config/config.h"
 #include "export/export.h"
 #include "models/dmcf.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 
 namespace fs = std::filesystem;
 

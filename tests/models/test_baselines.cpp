@@ -15,7 +15,7 @@
 #include "models/cconv.h"
 #include "models/dmcf.h"
 #include "models/gns.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "models/pointnet.h"
 
 namespace {

@@ -16,7 +16,7 @@
 #include "config/config.h"
 #include "models/dmcf.h"
 #include "models/layers.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "models/tf_checkpoint.h"
 #include "support/naive_ops.h"
 

@@ -15,7 +15,7 @@
 #include "config/config.h"
 #include "data/dataset.h"
 #include "data/formats.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "scene/source.h"
 #include "train/trainer.h"
 #include "train_test_util.h"

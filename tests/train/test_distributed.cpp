@@ -21,7 +21,7 @@
 #include <thread>
 
 #include "config/config.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "train_test_util.h"
 
 namespace fs = std::filesystem;

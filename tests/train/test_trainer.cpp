@@ -21,7 +21,7 @@
 #include "config/config.h"
 #include "data/dataset.h"
 #include "models/dmcf.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "scene/scene.h"
 #include "train/trainer.h"
 #include "train_test_util.h"

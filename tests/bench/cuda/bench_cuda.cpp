@@ -18,7 +18,7 @@
 
 #include "bench/cuda/gpu_timing.h"
 #include "config/config.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "scene/scene.h"
 #include "train/trainer.h"
 

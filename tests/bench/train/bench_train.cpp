@@ -13,7 +13,7 @@
 
 #include "bench/median_ms.h"
 #include "config/config.h"
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 #include "runtime/compute.h"
 #include "scene/scene.h"
 #include "train/trainer.h"

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace dmcf::data {
+namespace dmcf::output {
 
 class Progress {
  public:
@@ -28,4 +28,4 @@ class Progress {
   Clock::time_point start_, last_;
 };
 
-}  // namespace dmcf::data
+}  // namespace dmcf::output

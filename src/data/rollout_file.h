@@ -1,7 +1,7 @@
-// Reads one trajectory of a rollout.h5 (the layout `dmcf rollout` writes): root attributes dt, dim, model and
-// groups "00000", ... with position [T, N, dim], optional ground_truth [T, N, dim], optional fluid [N] (absent:
-// all particles are fluid) and optional boundary [Nb, dim]. Frames are read one at a time, so long 3D rollouts
-// do not have to fit in memory.
+// rollout.h5, what `dmcf rollout` and `dmcf evaluate` write and `dmcf render` reads: root attributes dt, dim,
+// model and groups "00000", ... with position [T, N, dim], optional ground_truth [T, N, dim], particle_type [N],
+// optional fluid [N] (absent: all particles are fluid) and optional boundary [Nb, dim]. The reader reads frames
+// one at a time, so long 3D rollouts do not have to fit in memory. No torch here.
 #pragma once
 
 #include <cstddef>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace dmcf::render {
+namespace dmcf::data {
 
 class RolloutFile {
  public:
@@ -47,4 +47,19 @@ class RolloutFile {
   std::vector<float> boundary_;
 };
 
-}  // namespace dmcf::render
+// One trajectory for write_rollout_file: row-major arrays that outlive the call.
+struct RolloutRecord {
+  std::string group;  // "%05d": the trajectory's index within its split
+  std::size_t frames = 0, particles = 0, boundary_points = 0;
+  const float* position = nullptr;              // [T, N, dim]
+  const float* ground_truth = nullptr;          // [T, N, dim], or null when there is none
+  const std::int64_t* particle_type = nullptr;  // [N]
+  const std::uint8_t* fluid = nullptr;          // [N]
+  const float* boundary = nullptr;              // [Nb, dim]
+};
+
+// Writes the file (output::write_file: complete or not at all). Throws std::runtime_error naming the file.
+void write_rollout_file(const std::string& path, const std::vector<RolloutRecord>& rollouts, double dt, int dim,
+                        const std::string& model);
+
+}  // namespace dmcf::data

@@ -1,11 +1,11 @@
-#include "data/progress.h"
+#include "output/progress.h"
 
 #include <unistd.h>
 
 #include <cstdio>
 #include <utility>
 
-namespace dmcf::data {
+namespace dmcf::output {
 
 Progress::Progress(bool enabled, Unit unit, std::string item)
     : enabled_(enabled), unit_(unit), item_(std::move(item)), start_(Clock::now()), last_(start_) {}
@@ -52,4 +52,4 @@ void Progress::finish() {
   drawn_ = false;
 }
 
-}  // namespace dmcf::data
+}  // namespace dmcf::output

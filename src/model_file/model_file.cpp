@@ -1,5 +1,6 @@
-#include "models/model_file.h"
+#include "model_file/model_file.h"
 
+#include <torch/script.h>
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -10,8 +11,11 @@
 #include "models/dmcf.h"
 #include "models/gns.h"
 #include "models/pointnet.h"
+#include "models/scripted_model.h"
 #include "output/output.h"
 #include "runtime/error_line.h"
+
+namespace fs = std::filesystem;
 
 namespace dmcf {
 
@@ -62,6 +66,45 @@ LoadedModel load_model(const std::string& path, c10::Device device) {
   }
   m.model->to(device);
   return m;
+}
+
+NamedModel load_any_model(const std::string& path, c10::Device device) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error("model '" + path + "': no such file");
+  NamedModel out{path, fs::path(path).filename().string(), nullptr, {}};
+  try {
+    LoadedModel loaded = load_model(path, device);
+    out.model = loaded.model;
+    out.gravity = loaded.config.data.gravity;
+    return out;
+  } catch (const std::exception& model_error) {
+    // Not a model file: an exported TorchScript module has a forward method (a model file's archive has none).
+    torch::jit::Module m;
+    try {
+      m = torch::jit::load(path, device);
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(std::string(model_error.what()) + "; nor a TorchScript module (" + error_line(e) +
+                               ")");
+    }
+    if (!m.find_method("forward")) throw;
+    if (m.hasattr("model_config")) {
+      try {
+        out.gravity = config::parse_config(m.attr("model_config").toStringRef(), path).data.gravity;
+      } catch (const std::exception&) {  // a config of another version: the default gravity
+      }
+    }
+    out.model = make_scripted_model(std::move(m), path);
+    return out;
+  }
+}
+
+std::string default_label(const std::string& path) {
+  const fs::path p(path);
+  if (p.filename() == "model") {
+    const fs::path dir = fs::absolute(p).parent_path().filename();
+    if (!dir.empty()) return dir.string();
+  }
+  return p.stem().string();
 }
 
 }  // namespace dmcf
