@@ -3,8 +3,8 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 # dmcf_add_test(NAME LABEL l [SKIP_REGEX r] SOURCES... LIBS ...): a Catch2 executable whose test cases ctest
-# discovers, labelled for `ctest -L` (ops, data, sph, train, eval, cli, configs, cuda, python, structure). A filter that
-# matches no test case fails (-w NoTests); a test whose output matches SKIP_REGEX counts as skipped.
+# discovers, labelled for `ctest -L` (ops, data, sph, train, eval, cli, configs, cuda, python, structure). A
+# filter that matches no test case fails (-w NoTests); a test whose output matches SKIP_REGEX counts as skipped.
 function(dmcf_add_test name)
   cmake_parse_arguments(T "" "LABEL;SKIP_REGEX" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
