@@ -1,7 +1,7 @@
 # LibTorch: Debian 12's libtorch-dev (1.13) by default, or pip's torch (2.x) through
 # CMAKE_PREFIX_PATH=$(python -c 'import torch; print(torch.utils.cmake_prefix_path)') (scripts/setup.sh --torch
 # pip sets it up). Sets DMCF_TORCH_HAS_CUDA, DMCF_TORCH_LIB_DIR (pip's torch/lib, else unset) and DMCF_PYTHON.
-# Included by cmake/DmcfDependencies.cmake and tests/cuda/standalone.
+# Included by cmake/DmcfDependencies.cmake and tests/kernels/cuda/standalone.
 #
 # Torch's CMake config of a CUDA build picks the GPU architectures of every CUDA source from
 # TORCH_CUDA_ARCH_LIST (it overrides CMAKE_CUDA_ARCHITECTURES); without it, it compiles for ten architectures.

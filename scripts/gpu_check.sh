@@ -11,7 +11,7 @@
 #   scripts/gpu_check.sh [--bundle BUNDLE] [--logs DIR]
 #                                             there: the stages below, with the bundle's programs when they load
 #                                             on that machine; else it builds the operators from source
-#                                             (tests/cuda/standalone, with the bundle's headers), checks them,
+#                                             (tests/kernels/cuda/standalone, with the bundle's headers), checks them,
 #                                             and exits 3 (the framework's stages did not run).
 #
 # Stages, each logged to DIR/NN-stage.log as it runs (default DIR gpu-check-logs; a run cut off at its limit
@@ -180,7 +180,7 @@ command -v nvcc >/dev/null || die "nvcc not found (PATH, /usr/local/cuda/bin)"
 prefix=$("$python" -c 'import torch; print(torch.utils.cmake_prefix_path)')
 standalone="build-gpu-standalone"
 rm -rf "$standalone"
-stage configure_ops 120 cmake -S tests/cuda/standalone -B "$standalone" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+stage configure_ops 120 cmake -S tests/kernels/cuda/standalone -B "$standalone" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CUDA_COMPILER="$(command -v nvcc)" -DDMCF_WITH_CUDA=ON \
   -DDMCF_DEPS_INCLUDE="$(cd "$bundle/include" 2>/dev/null && pwd)"
 stage build_ops 400 ninja -C "$standalone" dmcf_ops test_cuda_ops bench_cuda_ops

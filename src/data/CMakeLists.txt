@@ -5,7 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 
-# The fuzz targets (tests/formats) compile these same sources with clang.
+# The fuzz targets (tests/data) compile these same sources with clang.
 set(DMCF_DATA_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/crc32c.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tfrecord.cpp

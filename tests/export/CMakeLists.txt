@@ -20,9 +20,3 @@ add_dependencies(test_export dmcf load_torchscript)
 add_test(NAME python_export
   COMMAND ${DMCF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export.py $<TARGET_FILE:dmcf_ops> $<TARGET_FILE:export_case>)
 set_tests_properties(python_export PROPERTIES LABELS "eval;python" ENVIRONMENT "OMP_NUM_THREADS=2")
-
-# ms per step, exported against native (not a test): bench_export [--threads N] [--steps S]
-add_executable(bench_export bench_export.cpp)
-target_link_libraries(bench_export PRIVATE dmcf_export dmcf_model_file dmcf_core dmcf_config dmcf_warnings)
-target_include_directories(bench_export PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_compile_definitions(bench_export PRIVATE DMCF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

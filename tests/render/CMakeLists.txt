@@ -8,8 +8,3 @@ dmcf_add_test(test_render LABEL eval
   SOURCES test_render.cpp ${PROJECT_SOURCE_DIR}/src/cli/cmd_render.cpp
   LIBS dmcf_render dmcf_cli_args GIF::GIF PkgConfig::FONTCONFIG PkgConfig::LIBAV ${HDF5_C_LIBRARIES})
 target_include_directories(test_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
-
-# Not a test: ms per rendered frame (docs/benchmarks.md).
-add_executable(bench_render bench_render.cpp)
-target_link_libraries(bench_render PRIVATE dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})
-target_include_directories(bench_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

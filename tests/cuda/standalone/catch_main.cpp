@@ -1,4 +1,0 @@
-// Catch2's main for tests/cuda/standalone where the system has no Catch2 (the header comes from
-// DMCF_DEPS_INCLUDE).
-#define CATCH_CONFIG_MAIN
-#include <catch2/catch.hpp>
