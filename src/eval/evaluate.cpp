@@ -208,16 +208,19 @@ std::vector<double> trajectory_means(const FrameMetrics& m) {
   return out;
 }
 
-void evaluate(const EvaluateOptions& o) {
+namespace {
+
+void check_evaluate_options(const EvaluateOptions& o) {
   if (o.models.empty() && !o.advection) throw std::invalid_argument("--model: at least one model (or --baseline advection)");
   if (!o.labels.empty() && o.labels.size() != o.models.size())
     throw std::invalid_argument("--label: expected one per --model (" + std::to_string(o.models.size()) + "), got " +
                                 std::to_string(o.labels.size()));
   if (o.metrics.emd_every < 1 || o.metrics.sinkhorn_every < 1 || o.metrics.sinkhorn_particles < 1)
     throw std::invalid_argument("--emd-every, --sinkhorn-every and --sinkhorn-particles must be >= 1");
-  output::check_target(o.out, o.overwrite);
+}
 
-  std::vector<NamedModel> named;
+// The models of --model (loaded into `named`), each with its label, checked to name distinct directories.
+std::vector<ModelRun> model_runs(const EvaluateOptions& o, std::vector<NamedModel>& named) {
   std::vector<ModelRun> runs;
   for (std::size_t k = 0; k < o.models.size(); ++k) {
     named.push_back(load_any_model(o.models[k], o.rollout.device));
@@ -231,137 +234,178 @@ void evaluate(const EvaluateOptions& o) {
     if (!seen.insert(run.label).second || (o.advection && run.label == "advection"))
       throw std::invalid_argument("--label: two models are labelled '" + run.label + "' (give distinct --label names)");
   }
+  return runs;
+}
 
-  // Scenes as each model's dimension reads them (one read per dimension; the first model of that dimension
-  // stands in for a time step and gravity the data lacks).
-  std::map<int, std::vector<scene::Scene>> scenes;
-  const auto scenes_for = [&](int dim) -> const std::vector<scene::Scene>& {
-    auto it = scenes.find(dim);
-    if (it == scenes.end()) {
-      const auto first = std::find_if(named.begin(), named.end(), [&](const auto& m) { return m.model->dim() == dim; });
+// Scenes as each model's dimension reads them, read once per dimension; the first model of that dimension stands
+// in for a time step and gravity the data lacks.
+class ScenesByDim {
+ public:
+  ScenesByDim(const EvaluateOptions& o, const std::vector<NamedModel>& named) : o_(o), named_(named) {}
+  const std::vector<scene::Scene>& get(int dim) {
+    auto it = scenes_.find(dim);
+    if (it == scenes_.end()) {
+      const auto first =
+          std::find_if(named_.begin(), named_.end(), [&](const auto& m) { return m.model->dim() == dim; });
       scene::SceneOptions so;
-      if (first != named.end()) so = scene_options(*first, o.rollout);
+      if (first != named_.end()) so = scene_options(*first, o_.rollout);
       so.dim = dim;
-      so.replace_dt = o.rollout.dt;
-      it = scenes.emplace(dim, load_scenes(o.data, o.split, so)).first;
+      so.replace_dt = o_.rollout.dt;
+      it = scenes_.emplace(dim, load_scenes(o_.data, o_.split, so)).first;
     }
     return it->second;
-  };
+  }
+
+ private:
+  const EvaluateOptions& o_;
+  const std::vector<NamedModel>& named_;
+  std::map<int, std::vector<scene::Scene>> scenes_;
+};
+
+// The rollout options checked against the scenes, and ground truth for every frame the metrics compare.
+void check_ground_truth(const ModelRun& run, const std::vector<scene::Scene>& ss, const RolloutOptions& ro) {
+  check_options(ro, ss);
+  check_scenes(*run.model, run.file, ss);
+  for (std::size_t k = 0; k < ss.size(); ++k) {
+    const auto& s = ss[k];
+    const int64_t t0 = start_frame(s, run.model->input_frames());
+    if (ro.steps > 0 && t0 + ro.steps > s.frames() - 1 &&
+        (ro.trajectories.empty() || std::count(ro.trajectories.begin(), ro.trajectories.end(), int64_t(k))))
+      throw std::invalid_argument("--steps " + std::to_string(ro.steps) + ": " + s.name + " has ground truth for " +
+                                  std::to_string(s.frames() - 1 - t0) + " steps from frame " + std::to_string(t0) +
+                                  " (evaluation needs ground truth for every frame)");
+  }
+}
+
+// Rolls one model out into DIR/<label>/rollout.h5 and scores every trajectory.
+void roll_out_and_score(ModelRun& run, const std::vector<scene::Scene>& ss, const RolloutOptions& ro,
+                        const MetricOptions& mo, const fs::path& dir) {
+  auto start = std::chrono::steady_clock::now();
+  const auto rolls = rollout(*run.model, ss, ro, run.label);
+  run.rollout_s = seconds_since(start);
+  fs::create_directories(dir / run.label);
+  write_rollout_file((dir / run.label / "rollout.h5").string(), rolls, ss[0].dt, ss[0].dim, run.file);
+  start = std::chrono::steady_clock::now();
+  for (const auto& r : rolls) {
+    run.groups.push_back(r.group);
+    run.frames.push_back(frame_metrics(r, ss[0].dt, mo));
+    run.predicted_frames += r.position.size(0) - 1;
+  }
+  run.metrics_s = seconds_since(start);
+  std::fprintf(stderr, "%s: %lld frames rolled out in %.2f s, metrics in %.2f s\n", run.label.c_str(),
+               static_cast<long long>(run.predicted_frames), run.rollout_s, run.metrics_s);
+}
+
+// Per model: the mean of each metric per trajectory and overall, as JSON and as a markdown table row.
+struct Summary {
+  nlohmann::json models = nlohmann::json::object(), timing = nlohmann::json::object();
+  std::string markdown;
+  bool emd_exact = true;
+};
+
+Summary summarize(const std::vector<ModelRun>& runs) {
+  Summary out;
+  out.markdown = "| model |";
+  for (const auto& name : metric_names()) out.markdown += " " + name + " |";
+  out.markdown += "\n|---|";
+  for (std::size_t k = 0; k < metric_names().size(); ++k) out.markdown += "---|";
+  out.markdown += "\n";
+  for (const auto& run : runs) {
+    nlohmann::json entry = nlohmann::json::object(), per = nlohmann::json::object();
+    std::vector<std::vector<double>> means;
+    for (std::size_t k = 0; k < run.frames.size(); ++k) {
+      means.push_back(trajectory_means(run.frames[k]));
+      nlohmann::json t = nlohmann::json::object();
+      for (int m = 0; m < kMetrics; ++m) t[metric_names()[std::size_t(m)]] = means.back()[std::size_t(m)];
+      if (run.frames[k].first_non_finite >= 0) t["diverged_at_frame"] = run.frames[k].first_non_finite;
+      per[run.groups[k]] = t;
+      out.emd_exact = out.emd_exact && run.frames[k].emd_exact;
+    }
+    out.markdown += "| " + run.label + " |";
+    for (int m = 0; m < kMetrics; ++m) {
+      // Overall: the mean over trajectories (NaN when any diverged).
+      double sum = 0;
+      for (const auto& t : means) sum += t[std::size_t(m)];
+      const double overall = means.empty() ? kNaN : sum / double(means.size());
+      entry[metric_names()[std::size_t(m)]] = overall;
+      out.markdown += " " + format_value(overall) + " |";
+    }
+    out.markdown += "\n";
+    entry["trajectories"] = per;
+    out.models[run.label] = entry;
+    out.timing[run.label] = {
+        {"rollout_s", run.rollout_s},
+        {"metrics_s", run.metrics_s},
+        {"frames", run.predicted_frames},
+        {"rollout_ms_per_frame", run.predicted_frames ? 1e3 * run.rollout_s / double(run.predicted_frames) : kNaN}};
+  }
+  return out;
+}
+
+// results.json's "evaluation": what was compared and how.
+nlohmann::json method_json(const EvaluateOptions& o, const MetricOptions& mo, const RolloutOptions& ro,
+                           const std::string& split, std::size_t trajectories, bool emd_exact, double dt) {
+  return {{"data", o.data},
+          {"split", split},
+          {"trajectories", trajectories},
+          {"averages", "per trajectory: mean over the predicted frames 1..T-1 (frame 0 is the ground truth); overall: "
+                       "mean over trajectories; null where a prediction became non-finite"},
+          {"emd", {{"exact", emd_exact},
+                   {"method", emd_exact ? "exact assignment on every evaluated frame"
+                                        : "block approximation for frames with more than 2500 fluid particles "
+                                          "(src/metrics/metrics.h states its error), exact below"},
+                   {"every", mo.emd_every}}},
+          {"sinkhorn", {{"every", mo.sinkhorn_every},
+                        {"frames", "every K-th frame and the last"},
+                        {"max_particles", mo.sinkhorn_particles},
+                        {"particles", "all fluid particles, or that many chosen at random (the same in prediction and "
+                                      "ground truth)"}}},
+          {"max_density_r0", mo.r0},
+          {"momentum_drift", "|sum_i dv_i - n g dt| / n per step of the prediction, unit masses, from frame 2"},
+          {"noise_percent", ro.noise_percent},
+          {"noise_std", ro.noise_percent / 100 * ro.particle_radius},
+          {"subsample", ro.subsample},
+          {"dt", dt}};
+}
+
+}  // namespace
+
+void evaluate(const EvaluateOptions& o) {
+  check_evaluate_options(o);
+  output::check_target(o.out, o.overwrite);
+  std::vector<NamedModel> named;
+  std::vector<ModelRun> runs = model_runs(o, named);
+  ScenesByDim scenes(o, named);
   MetricOptions mo = o.metrics;
   if (!(mo.r0 > 0)) mo.r0 = runs.empty() ? data::open_dataset(o.data).metadata.connectivity_radius : runs[0].model->radius();
   if (!(mo.r0 > 0))
     throw std::invalid_argument(o.data + ": no connectivity radius in the metadata for the density metric (give a --model)");
   if (o.advection) {
-    const auto& s = scenes_for(runs.empty() ? 0 : runs[0].model->dim());
+    const auto& s = scenes.get(runs.empty() ? 0 : runs[0].model->dim());
     runs.push_back({"advection", "advection", make_advection_model(s[0].dim, s[0].dt, mo.r0), {}, {}, 0, 0, 0});
   }
   RolloutOptions ro = o.rollout;
   if (!(ro.particle_radius > 0)) ro.particle_radius = mo.r0 / 2;  // the same noise for every model
-  for (const auto& run : runs) {
-    const auto& ss = scenes_for(run.model->dim());
-    check_options(ro, ss);
-    check_scenes(*run.model, run.file, ss);
-    // Metrics need the ground truth of every rollout frame.
-    for (std::size_t k = 0; k < ss.size(); ++k) {
-      const auto& s = ss[k];
-      const int64_t t0 = start_frame(s, run.model->input_frames());
-      if (ro.steps > 0 && t0 + ro.steps > s.frames() - 1 &&
-          (ro.trajectories.empty() || std::count(ro.trajectories.begin(), ro.trajectories.end(), int64_t(k))))
-        throw std::invalid_argument("--steps " + std::to_string(ro.steps) + ": " + s.name + " has ground truth for " +
-                                    std::to_string(s.frames() - 1 - t0) + " steps from frame " + std::to_string(t0) +
-                                    " (evaluation needs ground truth for every frame)");
-    }
-  }
+  for (const auto& run : runs) check_ground_truth(run, scenes.get(run.model->dim()), ro);
 
   output::write_directory(o.out, [&](const fs::path& tmp) {
-    for (auto& run : runs) {
-      const auto& ss = scenes_for(run.model->dim());
-      auto start = std::chrono::steady_clock::now();
-      const auto rolls = rollout(*run.model, ss, ro, run.label);
-      run.rollout_s = seconds_since(start);
-      fs::create_directories(tmp / run.label);
-      write_rollout_file((tmp / run.label / "rollout.h5").string(), rolls, ss[0].dt, ss[0].dim, run.file);
-      start = std::chrono::steady_clock::now();
-      for (const auto& r : rolls) {
-        run.groups.push_back(r.group);
-        run.frames.push_back(frame_metrics(r, ss[0].dt, mo));
-        run.predicted_frames += r.position.size(0) - 1;
-      }
-      run.metrics_s = seconds_since(start);
-      std::fprintf(stderr, "%s: %lld frames rolled out in %.2f s, metrics in %.2f s\n", run.label.c_str(),
-                   static_cast<long long>(run.predicted_frames), run.rollout_s, run.metrics_s);
-    }
-
-    nlohmann::json models = nlohmann::json::object(), timing = nlohmann::json::object();
-    std::string md = "| model |";
-    for (const auto& name : metric_names()) md += " " + name + " |";
-    md += "\n|---|";
-    for (std::size_t k = 0; k < metric_names().size(); ++k) md += "---|";
-    md += "\n";
-    bool emd_exact = true;
-    for (const auto& run : runs) {
-      nlohmann::json entry = nlohmann::json::object(), per = nlohmann::json::object();
-      std::vector<std::vector<double>> means;
-      for (std::size_t k = 0; k < run.frames.size(); ++k) {
-        means.push_back(trajectory_means(run.frames[k]));
-        nlohmann::json t = nlohmann::json::object();
-        for (int m = 0; m < kMetrics; ++m) t[metric_names()[std::size_t(m)]] = means.back()[std::size_t(m)];
-        if (run.frames[k].first_non_finite >= 0) t["diverged_at_frame"] = run.frames[k].first_non_finite;
-        per[run.groups[k]] = t;
-        emd_exact = emd_exact && run.frames[k].emd_exact;
-      }
-      md += "| " + run.label + " |";
-      for (int m = 0; m < kMetrics; ++m) {
-        // Overall: the mean over trajectories (NaN when any diverged).
-        double sum = 0;
-        for (const auto& t : means) sum += t[std::size_t(m)];
-        const double overall = means.empty() ? kNaN : sum / double(means.size());
-        entry[metric_names()[std::size_t(m)]] = overall;
-        md += " " + format_value(overall) + " |";
-      }
-      md += "\n";
-      entry["trajectories"] = per;
-      models[run.label] = entry;
-      timing[run.label] = {{"rollout_s", run.rollout_s},
-                           {"metrics_s", run.metrics_s},
-                           {"frames", run.predicted_frames},
-                           {"rollout_ms_per_frame", run.predicted_frames ? 1e3 * run.rollout_s / double(run.predicted_frames) : kNaN}};
-    }
-    const auto& s0 = scenes_for(runs[0].model->dim());
+    for (auto& run : runs) roll_out_and_score(run, scenes.get(run.model->dim()), ro, mo, tmp);
+    const Summary summary = summarize(runs);
+    const auto& s0 = scenes.get(runs[0].model->dim());
     const std::string split = s0[0].name.substr(0, s0[0].name.rfind('/'));  // scenes are named "split/00003"
-    const nlohmann::json method = {
-        {"data", o.data},
-        {"split", split},
-        {"trajectories", runs[0].frames.size()},
-        {"averages", "per trajectory: mean over the predicted frames 1..T-1 (frame 0 is the ground truth); overall: "
-                     "mean over trajectories; null where a prediction became non-finite"},
-        {"emd", {{"exact", emd_exact},
-                 {"method", emd_exact ? "exact assignment on every evaluated frame"
-                                      : "block approximation for frames with more than 2500 fluid particles "
-                                        "(src/metrics/metrics.h states its error), exact below"},
-                 {"every", mo.emd_every}}},
-        {"sinkhorn", {{"every", mo.sinkhorn_every},
-                      {"frames", "every K-th frame and the last"},
-                      {"max_particles", mo.sinkhorn_particles},
-                      {"particles", "all fluid particles, or that many chosen at random (the same in prediction and "
-                                    "ground truth)"}}},
-        {"max_density_r0", mo.r0},
-        {"momentum_drift", "|sum_i dv_i - n g dt| / n per step of the prediction, unit masses, from frame 2"},
-        {"noise_percent", ro.noise_percent},
-        {"noise_std", ro.noise_percent / 100 * ro.particle_radius},
-        {"subsample", ro.subsample},
-        {"dt", s0[0].dt}};
-    const nlohmann::json results = {{"models", models}, {"evaluation", method}, {"timing", timing}};
+    const nlohmann::json results = {{"models", summary.models},
+                                    {"evaluation", method_json(o, mo, ro, split, runs[0].frames.size(),
+                                                               summary.emd_exact, s0[0].dt)},
+                                    {"timing", summary.timing}};
     output::write_text(tmp / "results.json", results.dump(2) + "\n");
-
     char note[512];
     std::snprintf(note, sizeof note,
                   "\n%s, split %s, %zu trajectories. Per trajectory the mean over the predicted frames, then over "
                   "trajectories. EMD %s; Sinkhorn every %lld-th frame (and the last) on at most %lld particles; "
                   "max density with r0 = %g.\n",
-                  o.data.c_str(), split.c_str(), runs[0].frames.size(), emd_exact ? "exact" : "partly approximate",
+                  o.data.c_str(), split.c_str(), runs[0].frames.size(), summary.emd_exact ? "exact" : "partly approximate",
                   static_cast<long long>(mo.sinkhorn_every), static_cast<long long>(mo.sinkhorn_particles), mo.r0);
-    output::write_text(tmp / "results.md", md + note);
+    output::write_text(tmp / "results.md", summary.markdown + note);
     write_csv(tmp / "metrics.csv", runs);
     write_plots(tmp / "metrics.png", runs);
   });
