@@ -126,8 +126,10 @@ double vel_kl(Points vel_pred, Points vel_gt) {
   return std::max(kl, 0.0);
 }
 
+namespace {
+
+// max_i rho(i) over the fluid points with the poly6 window of radius r0 over fluid + boundary.
 double max_density(Points fluid, Points boundary, double r0) {
-  if (fluid.n == 0) return 0;
   detail::PointCloud cloud;
   detail::append(cloud, fluid.data, fluid.n, fluid.dim);
   if (boundary.n > 0) detail::append(cloud, boundary.data, boundary.n, boundary.dim);
@@ -153,6 +155,8 @@ double max_density(Points fluid, Points boundary, double r0) {
   }
   return best;
 }
+
+}  // namespace
 
 double max_density_error(Points pred, Points gt, Points boundary, double r0) {
   const char* metric = "max_density_error";

@@ -101,10 +101,6 @@ double vel_kl(Points vel_pred, Points vel_gt);
 // rho(i) = sum_{j in fluid + boundary, |x_j - x_i| <= r0} poly6(|x_j - x_i|^2 / r0^2), poly6(q) = (1 - q)^3
 // (cconv.md 2; self included, unit weights). `boundary` may be empty (n = 0) and is used for both frames.
 double max_density_error(Points pred, Points gt, Points boundary, double r0);
-// max_i rho(i) over the fluid particles with rho as above (0 without fluid particles): the density
-// max_density_error compares, and that of the trainer's pre-rollout early stop. No input checks (fluid and
-// boundary share the dim; either may be empty): a diverged state (NaN/Inf) gives a meaningless value.
-double max_density(Points fluid, Points boundary, double r0);
 
 // Velocities by backward differences: v^t = (x^t - x^{t-1}) / dt for t = 1..frames-1, as [frames-1, n, dim].
 std::vector<float> finite_difference_velocities(Trajectory positions, double dt);

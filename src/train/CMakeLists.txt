@@ -4,11 +4,10 @@
 # symbols are in libtorch_cuda, the declarations need nccl.h: pip's nvidia-nccl package beside torch, or the
 # CUDA toolkit's).
 # trainer.cpp: the loop; run_dir.cpp: the run directory and checkpoints; sampling.cpp: samples, batches and the
-# input noise; loss.cpp: the loss and the pre-rollout (its density from dmcf_metrics); dataset_statistics.cpp:
-# GNS statistics from the data set.
+# input noise; loss.cpp: the loss and the pre-rollout; dataset_statistics.cpp: GNS statistics from the data set.
 add_library(dmcf_train STATIC trainer.cpp run_dir.cpp sampling.cpp loss.cpp dataset_statistics.cpp distributed.cpp)
 target_link_libraries(dmcf_train PUBLIC dmcf_scene dmcf_model_file dmcf_core dmcf_config dmcf_data
-                      PRIVATE dmcf_metrics dmcf_output dmcf_warnings)
+                      PRIVATE dmcf_output dmcf_warnings)
 find_path(DMCF_GLOO_INCLUDE_DIR gloo/rendezvous/store.h)
 if(DMCF_GLOO_INCLUDE_DIR)
   target_include_directories(dmcf_train PRIVATE ${DMCF_GLOO_INCLUDE_DIR})

@@ -7,7 +7,8 @@
 
 #include <cmath>
 
-#include "metrics/metrics.h"
+#include "models/layers.h"
+#include "modules/neighbors.h"
 
 namespace dmcf::train {
 namespace {
@@ -26,12 +27,6 @@ SceneState rotated(SceneState s, const at::Tensor& r) {
   return s;
 }
 
-// A view of a [n, dim] point tensor's values as float32 on the CPU (`storage` keeps them).
-metrics::Points points(const at::Tensor& x, at::Tensor& storage) {
-  storage = x.detach().to(at::kCPU, at::kFloat).contiguous();
-  return {storage.data_ptr<float>(), storage.size(0), int(storage.size(1))};
-}
-
 }  // namespace
 
 at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& fluid_neighbors,
@@ -42,8 +37,12 @@ at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, c
 }
 
 double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r0) {
-  at::Tensor f, b;
-  return metrics::max_density(points(fluid, f), points(boundary, b), r0);
+  const at::Tensor queries = pad_to3(fluid);  // the search works in 3D
+  const at::Tensor points = boundary.size(0) ? at::cat({queries, pad_to3(boundary)}, 0) : queries;
+  const NeighborList nl = find_neighbors(points, queries, r0, Window::Poly6, false);
+  const at::Tensor rows = at::repeat_interleave(nl.row_splits.slice(0, 1) - nl.row_splits.slice(0, 0, -1));
+  const at::Tensor rho = at::zeros({fluid.size(0)}, nl.importance.options()).index_add_(0, rows, nl.importance);
+  return rho.numel() ? rho.max().item<double>() : 0.0;
 }
 
 int64_t pre_rollout(int64_t w, double threshold, const std::function<double()>& step) {

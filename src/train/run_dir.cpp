@@ -10,6 +10,7 @@
 
 #include "model_file/model_file.h"
 #include "output/output.h"
+#include "output/text.h"
 #include "runtime/error_line.h"
 
 namespace fs = std::filesystem;
@@ -33,21 +34,6 @@ std::string without_iterations(const std::string& text) {
 }
 
 }  // namespace
-
-void write_text(const fs::path& path, const std::string& text) {
-  output::write_file(path, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
-  });
-}
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 fs::path checkpoint_path(const fs::path& run, int64_t iteration) {
   char name[32];
@@ -129,7 +115,7 @@ int64_t open_run(const fs::path& out, bool resume, const config::Config& config,
   const auto existing = checkpoints(out);
   if (resume) {
     if (existing.empty()) throw std::runtime_error(out.string() + ": --resume: no checkpoints to resume from");
-    if (without_iterations(read_text(out / "config.yaml")) != without_iterations(config.text))
+    if (without_iterations(output::read_text(out / "config.yaml")) != without_iterations(config.text))
       throw std::runtime_error(out.string() + "/config.yaml: --resume: the run was started with another config "
                                "(only train.iterations and data.cache_mb may change)");
     start = load_checkpoint(existing.back(), world, model, optimizer);
@@ -137,18 +123,18 @@ int64_t open_run(const fs::path& out, bool resume, const config::Config& config,
     throw std::runtime_error(out.string() + ": holds checkpoints of an earlier run: pass --resume, or another --out");
   }
   fs::create_directories(out / "checkpoints");
-  write_text(out / "config.yaml", config.text);
+  output::write_text(out / "config.yaml", config.text);
 
   // metrics.csv: rows up to the resumed iteration are kept, so the file reads as one uninterrupted run.
   std::string kept = header;
-  if (resume) {
-    std::istringstream old(read_text(out / "metrics.csv"));
+  if (resume && fs::exists(out / "metrics.csv")) {
+    std::istringstream old(output::read_text(out / "metrics.csv"));
     std::string line;
     std::getline(old, line);
     while (std::getline(old, line))
       if (!line.empty() && std::stoll(line) <= start) kept += line + "\n";
   }
-  write_text(out / "metrics.csv", kept);
+  output::write_text(out / "metrics.csv", kept);
   csv.open(out / "metrics.csv", std::ios::app);
   return start;
 }

@@ -16,9 +16,6 @@
 
 namespace dmcf::train {
 
-void write_text(const std::filesystem::path& path, const std::string& text);
-std::string read_text(const std::filesystem::path& path);
-
 // Checkpoints: RUN/checkpoints/iter-00001000.pt with the iteration, the parameters and Adam's state.
 std::filesystem::path checkpoint_path(const std::filesystem::path& run, int64_t iteration);
 // The checkpoints in `run`, oldest first.

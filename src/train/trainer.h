@@ -25,8 +25,8 @@ namespace dmcf::train {
 at::Tensor position_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& fluid_neighbors,
                          const config::TrainConfig& c);
 
-// max_i rho_i with rho_i = sum over fluid and boundary points j within r0 of poly6(|r|^2 / r0^2), self included
-// (metrics::max_density on the points as float32).
+// max_i rho_i with rho_i = sum over fluid and boundary points j within r0 of poly6(|r|^2 / r0^2), self included,
+// computed where the tensors are (the operators' radius search), so that a GPU run's pre-rollout stays there.
 double max_density(const at::Tensor& fluid, const at::Tensor& boundary, double r0);
 
 // Runs up to `w` pre-rollout steps; `step()` advances the state one step and returns the density error
