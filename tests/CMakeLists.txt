@@ -22,7 +22,7 @@ function(dmcf_add_test name)
 endfunction()
 
 # render and demo write MP4s: a build without them (DMCF_WITH_VIDEO=OFF, the GPU check's bundle) leaves them out.
-foreach(dir support structure output runtime kernels modules models data sph metrics render export train eval cli config demo)
+foreach(dir support structure output runtime kernels modules models data scene sph metrics render export train eval cli config demo)
   if(NOT DMCF_WITH_VIDEO AND (dir STREQUAL "render" OR dir STREQUAL "demo"))
     continue()
   endif()

@@ -9,9 +9,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
+
+#include "data/dataset.h"
 
 namespace dmcf::train::test {
 
@@ -85,5 +89,53 @@ inline fs::path write_config(const std::string& name, const std::string& train) 
   std::ofstream(p) << kModel << "train:\n" << train;
   return p;
 }
+
+// An HDF5 data set of two trajectories of `frames` frames of n particles in 2D with random positions: the
+// first with velocities, the second without (its velocities then come from the metadata's rule, if any); then
+// trajectories of `more_frames` frames without velocities.
+inline fs::path write_random(const std::string& name, int64_t frames, int64_t n, bool forward_difference,
+                      const std::vector<int64_t>& more_frames = {}) {
+  const fs::path dir = temp(name);
+  fs::remove_all(dir);
+  dmcf::data::Metadata md;
+  md.dim = 2;
+  md.dt = 0.01;
+  md.roles = dmcf::data::lagrangebench_roles();
+  md.forward_difference_velocity = forward_difference;
+  auto writer = dmcf::data::make_writer(dmcf::data::Format::hdf5, dir.string(), md);
+  writer->begin_split("train");
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<int64_t> lengths = {frames, frames};
+  lengths.insert(lengths.end(), more_frames.begin(), more_frames.end());
+  for (std::size_t k = 0; k < lengths.size(); ++k) {
+    dmcf::data::Trajectory t;
+    t.key = int64_t(k);
+    t.dim = 2;
+    t.frames = lengths[k];
+    t.particles = n;
+    t.dt = md.dt;
+    t.particle_type.assign(std::size_t(n), 0);
+    t.position.resize(std::size_t(t.frames * n * 2));
+    for (auto& x : t.position) x = u(rng);
+    if (k == 0) {
+      t.velocity.resize(t.position.size());
+      for (auto& v : t.velocity) v = u(rng);
+    }
+    writer->write(t);
+  }
+  writer->end_split();
+  writer->finish();
+  return dir;
+}
+
+// What GNS cannot hold of the SPH data (tiny_data).
+inline dmcf::data::WriteOptions gns_losses() {
+  dmcf::data::WriteOptions o;
+  using dmcf::data::Field;
+  o.allow_loss = {Field::velocity, Field::boundary, Field::mass, Field::scene_id, Field::gravity};
+  return o;
+}
+
 
 }  // namespace dmcf::train::test
