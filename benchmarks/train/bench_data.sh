@@ -13,7 +13,7 @@
 # the rounds and its ratio to the same data in memory. With permission to write /proc/sys/vm/drop_caches, the
 # 8 GB run is also made with the page cache dropped first (reads from the disk itself).
 set -euo pipefail
-cd "$(dirname "$0")/../../.."
+cd "$(dirname "$0")/../.."
 build=${1:-build} work=${2:-/tmp/dmcf-bench-data}
 iterations=${ITERATIONS:-20} rounds=${ROUNDS:-3}
 dmcf=$build/bin/dmcf
