@@ -1,4 +1,5 @@
-# The framework's models and the modules they are built of; the other folders add a library each, and src/cli the `dmcf` program.
+# The framework's models and the modules they are built of; the other folders add a library each, and src/cli
+# the `dmcf` program.
 add_library(dmcf_core STATIC
   modules/continuous_conv.cpp
   modules/neighbors.cpp

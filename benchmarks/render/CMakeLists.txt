@@ -1,5 +1,3 @@
-# bench_render: ms per rendered frame.
-find_package(HDF5 REQUIRED COMPONENTS C)
+# bench_render: ms per rendered frame, of a rollout file written by dmcf's own writer.
 add_executable(bench_render bench_render.cpp)
-target_link_libraries(bench_render PRIVATE dmcf_render dmcf_warnings ${HDF5_C_LIBRARIES})
-target_include_directories(bench_render SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(bench_render PRIVATE dmcf_render dmcf_data dmcf_warnings)

@@ -5,25 +5,34 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "data/rollout_file.h"
 #include "render/render.h"
-#include "render/rollout_writer.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-render_test::Traj sloshing(std::size_t n, std::size_t frames, int dim, double dt) {
-  render_test::Traj t;
-  t.N = n, t.T = frames;
+// One trajectory's arrays, as data::RolloutRecord points at them.
+struct Trajectory {
+  std::vector<float> position, ground_truth, boundary;  // [T, N, dim], [T, N, dim], [Nb, dim]
+  std::vector<std::uint8_t> fluid;                       // [N]
+  std::vector<std::int64_t> particle_type;               // [N]
+};
+
+Trajectory sloshing(std::size_t n, std::size_t frames, int dim, double dt) {
+  Trajectory t;
   t.fluid.assign(n, 1);
+  t.particle_type.assign(n, 0);
   const int side = int(std::ceil(std::sqrt(double(n) / (dim == 3 ? 4 : 1))));  // 3D: four layers deep in z
-  std::vector<float> gt;
+  std::vector<float>& gt = t.ground_truth;
   for (std::size_t f = 0; f < frames; ++f) {
     const double time = double(f) * dt;
     for (std::size_t i = 0; i < n; ++i) {
@@ -36,7 +45,6 @@ render_test::Traj sloshing(std::size_t n, std::size_t frames, int dim, double dt
       }
     }
   }
-  t.ground_truth = gt;
   for (int i = 0; i <= 160; ++i) {  // floor and the two side walls of a 1.6 x 0.8 box
     const float pts[3][2] = {{0.01f * i, 0.f}, {0.f, 0.005f * i}, {1.6f, 0.005f * i}};
     for (const auto& p : pts) {
@@ -73,7 +81,13 @@ int main(int argc, char** argv) {
   const fs::path dir = keep.empty() ? fs::temp_directory_path() / ("dmcf-bench-render-" + std::to_string(::getpid())) : fs::path(keep);
   fs::create_directories(dir);
   const double dt = 0.02;
-  render_test::write_rollout((dir / "rollout.h5").string(), dt, dim, {sloshing(n, frames, dim, dt)});
+  const Trajectory t = sloshing(n, frames, dim, dt);
+  dmcf::data::RolloutRecord record;
+  record.group = "00000";
+  record.frames = frames, record.particles = n, record.boundary_points = t.boundary.size() / std::size_t(dim);
+  record.position = t.position.data(), record.ground_truth = t.ground_truth.data();
+  record.particle_type = t.particle_type.data(), record.fluid = t.fluid.data(), record.boundary = t.boundary.data();
+  dmcf::data::write_rollout_file((dir / "rollout.h5").string(), {record}, dt, dim, "sloshing");
 
   dmcf::render::RenderOptions o;
   o.rollout_path = (dir / "rollout.h5").string();

@@ -127,8 +127,9 @@ struct RunOptions {
 
 // Trains as the config says into `run.out`; checkpoints and the model file are read onto run.device whatever
 // device wrote them. The samples' frames are read on demand within data.cache_mb (frame_cache, open_source;
-// other formats than HDF5 through data::hdf5_copy), the next iteration's while the current one computes. Returns the exit code: 0 done; 1 stopped on a non-finite loss or
-// gradient (the last good checkpoint is kept); 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
+// other formats than HDF5 through data::hdf5_copy), the next iteration's while the current one computes.
+// Returns the exit code: 0 done; 1 stopped on a non-finite loss or gradient (the last good checkpoint is kept);
+// 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint.
 // With run.dist.world_size W > 1 every rank draws the same global batch and computes samples rank, rank + W, ...;
 // the gradients are summed across ranks (each sample's loss is already divided by the global batch size), so
 // all ranks take the single-process step. Only rank 0 writes into `run.out` and logs; a signal on any rank

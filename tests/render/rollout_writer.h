@@ -1,4 +1,4 @@
-// Writes small rollout.h5 files for the render tests and the benchmark (the layout `dmcf rollout` writes).
+// Writes small rollout.h5 files for the render tests, well-formed or not (the layout `dmcf rollout` writes).
 #pragma once
 
 #include <hdf5.h>
